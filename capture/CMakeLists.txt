@@ -1,0 +1,10 @@
+facework_add_library(capture
+  SOURCES
+    board.cc
+    calibration_io.cc
+    session.cc
+  PUBLIC_DEPS
+    facework::segmentation
+    opencv_core
+    opencv_aruco
+)

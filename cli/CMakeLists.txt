@@ -1,0 +1,13 @@
+facework_add_library(cli
+  SOURCES
+    command.cc
+    check_command.cc
+    progress_bar.cc
+    run_command.cc
+    synth_command.cc
+  PUBLIC_DEPS
+    facework::samples
+    CLI11::CLI11
+)
+
+facework_add_program(facework SOURCES main.cc DEPS facework::cli)

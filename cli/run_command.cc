@@ -1,0 +1,20 @@
+// facework run: every pipeline step that exists, in order, on one session.
+#include <memory>
+
+#include "cli/command.h"
+
+namespace facework {
+
+void AddRunCommand(CLI::App* app) {
+  auto options = std::make_shared<CommonOptions>();
+  CLI::App* run = app->add_subcommand(
+      "run", "Run the whole pipeline on a session: every step that exists so far, in order (today: check)");
+  AddCommonOptions(run, options.get(), true);
+  run->callback([options]() {
+    // Steps join here as they land: calibrate, track, triangulate, fill,
+    // fit, pca, analyze, train, phase, synthesize, evaluate.
+    RunCheck(*options);
+  });
+}
+
+}  // namespace facework

@@ -1,0 +1,56 @@
+#include "core/parallel.h"
+
+#include <algorithm>
+#include <atomic>
+#include <exception>
+#include <limits>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+namespace facework {
+
+int ResolveNumThreads(int requested) {
+  if (requested > 0) return requested;
+  return std::max(1u, std::thread::hardware_concurrency());
+}
+
+void ParallelFor(int64_t begin, int64_t end, int num_threads,
+                 const std::function<void(int64_t)>& fn) {
+  if (end <= begin) return;
+  const int64_t count = end - begin;
+  const int threads = static_cast<int>(std::min<int64_t>(ResolveNumThreads(num_threads), count));
+  if (threads == 1) {
+    for (int64_t i = begin; i < end; ++i) fn(i);
+    return;
+  }
+  std::atomic<int64_t> next{begin};
+  std::atomic<bool> failed{false};
+  std::mutex mutex;
+  int64_t failed_index = std::numeric_limits<int64_t>::max();
+  std::exception_ptr failure;
+  auto worker = [&]() {
+    while (!failed.load(std::memory_order_relaxed)) {
+      const int64_t i = next.fetch_add(1);
+      if (i >= end) return;
+      try {
+        fn(i);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(mutex);
+        if (i < failed_index) {
+          failed_index = i;
+          failure = std::current_exception();
+        }
+        failed = true;
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  pool.reserve(static_cast<size_t>(threads - 1));
+  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+  worker();
+  for (std::thread& thread : pool) thread.join();
+  if (failure) std::rethrow_exception(failure);
+}
+
+}  // namespace facework

@@ -1,0 +1,265 @@
+#include "core/trajectory_io.h"
+
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <sstream>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/strings.h"
+
+namespace facework {
+namespace fs = std::filesystem;
+namespace {
+
+constexpr char kMagic[8] = {'F', 'W', 'T', 'R', 'A', 'J', '\0', '\0'};
+constexpr uint32_t kBinaryVersion = 1;
+constexpr char kCsvComment[] = "# facework trajectory";
+
+bool ParseDouble(std::string_view text, double* value) {
+  text = Trim(text);
+  if (text.empty()) return false;
+  const char* end = text.data() + text.size();
+  const auto result = std::from_chars(text.data(), end, *value);
+  return result.ec == std::errc() && result.ptr == end;
+}
+
+// Reads "key=value" from the comment line.
+double ParseHeaderField(const std::string& line, const std::string& key, const fs::path& path) {
+  const size_t pos = line.find(key + "=");
+  double value = 0;
+  if (pos == std::string::npos) {
+    throw Error(StrCat(path.string(), ":1: expected ", key, "=<number> in the header comment"));
+  }
+  const size_t start = pos + key.size() + 1;
+  const size_t end = line.find(' ', start);
+  if (!ParseDouble(line.substr(start, end == std::string::npos ? end : end - start), &value)) {
+    throw Error(StrCat(path.string(), ":1: ", key, " is not a number"));
+  }
+  return value;
+}
+
+class ByteReader {
+ public:
+  ByteReader(const std::string& data, const fs::path& path) : data_(data), path_(path) {}
+  template <typename T>
+  T Read(const char* what) {
+    T value;
+    Need(sizeof(T), what);
+    std::memcpy(&value, data_.data() + pos_, sizeof(T));
+    pos_ += sizeof(T);
+    return value;
+  }
+  const char* Take(size_t n, const char* what) {
+    Need(n, what);
+    const char* p = data_.data() + pos_;
+    pos_ += n;
+    return p;
+  }
+  size_t pos() const { return pos_; }
+  size_t remaining() const { return data_.size() - pos_; }
+
+ private:
+  void Need(size_t n, const char* what) const {
+    if (data_.size() - pos_ < n) {
+      throw Error(StrCat(path_.string(), ": truncated at byte ", pos_, ": expected ", what));
+    }
+  }
+  const std::string& data_;
+  const fs::path& path_;
+  size_t pos_ = 0;
+};
+
+template <typename T>
+void Append(std::string* out, T value) {
+  char bytes[sizeof(T)];
+  std::memcpy(bytes, &value, sizeof(T));
+  out->append(bytes, sizeof(T));
+}
+
+}  // namespace
+
+void WriteTrajectoryCsv(const Trajectory& trajectory, const fs::path& path) {
+  std::ostringstream out;
+  const TimeBase& tb = trajectory.time_base();
+  out << kCsvComment << " rate_hz=" << FormatDouble(tb.rate_hz())
+      << " offset_s=" << FormatDouble(tb.offset_s()) << "\n";
+  out << "time_s";
+  for (const std::string& name : trajectory.channel_names()) out << "," << name;
+  out << "\n";
+  for (int64_t t = 0; t < trajectory.num_frames(); ++t) {
+    out << FormatDouble(tb.SecondsAt(static_cast<double>(t)));
+    for (int c = 0; c < trajectory.num_channels(); ++c) {
+      out << ",";
+      if (trajectory.IsValid(t, c)) {
+        out << FormatDouble(trajectory.value(t, c));
+        if (trajectory.IsFilled(t, c)) out << "f";
+      }
+    }
+    out << "\n";
+  }
+  WriteFileAtomically(path, out.str());
+}
+
+Trajectory ReadTrajectoryCsv(const fs::path& path) {
+  std::istringstream in(ReadFile(path));
+  std::string line;
+  if (!std::getline(in, line) || line.rfind(kCsvComment, 0) != 0) {
+    throw Error(StrCat(path.string(), ":1: expected the header comment \"", kCsvComment,
+                       " rate_hz=.. offset_s=..\""));
+  }
+  const TimeBase tb(ParseHeaderField(line, "rate_hz", path),
+                    ParseHeaderField(line, "offset_s", path));
+  if (!std::getline(in, line)) throw Error(StrCat(path.string(), ":2: expected the column names"));
+  if (!line.empty() && line.back() == '\r') line.pop_back();
+  std::vector<std::string> columns = Split(line, ',');
+  if (columns.empty() || columns[0] != "time_s") {
+    throw Error(StrCat(path.string(), ":2: expected the first column to be \"time_s\""));
+  }
+  columns.erase(columns.begin());
+  std::vector<std::vector<std::string>> rows;
+  int line_number = 2;
+  while (std::getline(in, line)) {
+    ++line_number;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty()) continue;
+    std::vector<std::string> fields = Split(line, ',');
+    if (fields.size() != columns.size() + 1) {
+      throw Error(StrCat(path.string(), ":", line_number, ": expected ", columns.size() + 1,
+                         " fields, got ", fields.size()));
+    }
+    rows.push_back(std::move(fields));
+  }
+  Trajectory trajectory(tb, columns, static_cast<int64_t>(rows.size()));
+  for (size_t t = 0; t < rows.size(); ++t) {
+    const int row_line = static_cast<int>(t) + 3;
+    for (size_t c = 0; c < columns.size(); ++c) {
+      std::string_view cell = Trim(rows[t][c + 1]);
+      if (cell.empty()) continue;
+      const bool filled = cell.back() == 'f';
+      if (filled) cell.remove_suffix(1);
+      double value = 0;
+      if (!ParseDouble(cell, &value) || !std::isfinite(value)) {
+        throw Error(StrCat(path.string(), ":", row_line, ": column ", Quote(columns[c]),
+                           ": expected a finite number or an empty cell, got ", Quote(cell)));
+      }
+      if (filled) {
+        trajectory.SetFilled(static_cast<int64_t>(t), static_cast<int>(c), value);
+      } else {
+        trajectory.Set(static_cast<int64_t>(t), static_cast<int>(c), value);
+      }
+    }
+  }
+  return trajectory;
+}
+
+void WriteTrajectoryBinary(const Trajectory& trajectory, const fs::path& path,
+                           ValuePrecision precision) {
+  std::string out;
+  const int64_t n = trajectory.num_frames() * trajectory.num_channels();
+  const uint32_t value_bytes = precision == ValuePrecision::kFloat32 ? 4 : 8;
+  out.reserve(64 + static_cast<size_t>(n) * (value_bytes + 1));
+  out.append(kMagic, sizeof(kMagic));
+  Append<uint32_t>(&out, kBinaryVersion);
+  Append<uint32_t>(&out, value_bytes);
+  Append<double>(&out, trajectory.time_base().rate_hz());
+  Append<double>(&out, trajectory.time_base().offset_s());
+  Append<uint64_t>(&out, static_cast<uint64_t>(trajectory.num_frames()));
+  Append<uint32_t>(&out, static_cast<uint32_t>(trajectory.num_channels()));
+  for (const std::string& name : trajectory.channel_names()) {
+    Append<uint32_t>(&out, static_cast<uint32_t>(name.size()));
+    out += name;
+  }
+  const double* values = trajectory.values().data();
+  for (int64_t i = 0; i < n; ++i) {
+    if (value_bytes == 4) {
+      Append<float>(&out, static_cast<float>(values[i]));
+    } else {
+      Append<double>(&out, values[i]);
+    }
+  }
+  const uint8_t* flags = trajectory.flag_matrix().data();
+  out.append(reinterpret_cast<const char*>(flags), static_cast<size_t>(n));
+  WriteFileAtomically(path, out);
+}
+
+Trajectory ReadTrajectoryBinary(const fs::path& path) {
+  const std::string data = ReadFile(path);
+  ByteReader reader(data, path);
+  if (std::memcmp(reader.Take(sizeof(kMagic), "the FWTRAJ magic"), kMagic, sizeof(kMagic)) != 0) {
+    throw Error(StrCat(path.string(), ": not a facework trajectory (bad magic at byte 0)"));
+  }
+  const auto version = reader.Read<uint32_t>("the version");
+  if (version != kBinaryVersion) {
+    throw Error(StrCat(path.string(), ": byte 8: unsupported version ", version, ", expected ",
+                       kBinaryVersion));
+  }
+  const auto value_bytes = reader.Read<uint32_t>("the value size");
+  if (value_bytes != 4 && value_bytes != 8) {
+    throw Error(StrCat(path.string(), ": byte 12: value size must be 4 or 8, got ", value_bytes));
+  }
+  const auto rate = reader.Read<double>("the rate");
+  const auto offset = reader.Read<double>("the offset");
+  const auto frames = reader.Read<uint64_t>("the frame count");
+  const auto channels = reader.Read<uint32_t>("the channel count");
+  std::vector<std::string> names;
+  for (uint32_t c = 0; c < channels; ++c) {
+    const auto length = reader.Read<uint32_t>("a channel name length");
+    if (length > reader.remaining()) {
+      throw Error(StrCat(path.string(), ": byte ", reader.pos() - 4, ": channel ", c,
+                         " name length ", length, " exceeds the file"));
+    }
+    names.emplace_back(reader.Take(length, "a channel name"), length);
+  }
+  const uint64_t n = frames * channels;
+  if (channels != 0 && (frames > reader.remaining() || n * (value_bytes + 1) != reader.remaining())) {
+    throw Error(StrCat(path.string(), ": expected ", frames, " frames x ", channels,
+                       " channels of data after byte ", reader.pos(), ", file has ",
+                       reader.remaining(), " bytes left"));
+  }
+  TimeBase tb;
+  try {
+    tb = TimeBase(rate, offset);
+  } catch (const Error& e) {
+    throw Error(StrCat(path.string(), ": ", e.what()));
+  }
+  Trajectory trajectory(tb, names, static_cast<int64_t>(frames));
+  const char* values = reader.Take(n * value_bytes, "the values");
+  const auto* flags = reinterpret_cast<const uint8_t*>(reader.Take(n, "the flags"));
+  for (uint64_t i = 0; i < n; ++i) {
+    double value;
+    if (value_bytes == 4) {
+      float f;
+      std::memcpy(&f, values + i * 4, 4);
+      value = f;
+    } else {
+      std::memcpy(&value, values + i * 8, 8);
+    }
+    const auto t = static_cast<int64_t>(i / channels);
+    const auto c = static_cast<int>(i % channels);
+    const bool valid = (flags[i] & kSampleValid) != 0;
+    if (valid != std::isfinite(value)) {
+      throw Error(StrCat(path.string(), ": frame ", t, " channel ", Quote(names[c]),
+                         ": flags say ", valid ? "valid" : "invalid", " but the value is ",
+                         value));
+    }
+    if (!valid) continue;
+    if (flags[i] & kSampleFilled) {
+      trajectory.SetFilled(t, c, value);
+    } else {
+      trajectory.Set(t, c, value);
+    }
+  }
+  return trajectory;
+}
+
+Trajectory ReadTrajectory(const fs::path& path) {
+  const std::string ext = path.extension().string();
+  if (ext == ".csv") return ReadTrajectoryCsv(path);
+  if (ext == ".ftraj") return ReadTrajectoryBinary(path);
+  throw Error(StrCat(path.string(), ": unknown trajectory format, expected .csv or .ftraj"));
+}
+
+}  // namespace facework

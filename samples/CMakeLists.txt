@@ -1,0 +1,32 @@
+include(EmbedFiles)
+facework_embed_files(${CMAKE_CURRENT_BINARY_DIR}/embedded_data.cc
+  ${CMAKE_CURRENT_SOURCE_DIR}/data/canonical_face_model.obj
+  ${CMAKE_CURRENT_SOURCE_DIR}/data/french_speaker.json
+  ${CMAKE_CURRENT_SOURCE_DIR}/data/phasing.json
+)
+
+facework_add_library(samples
+  SOURCES
+    ${CMAKE_CURRENT_BINARY_DIR}/embedded_data.cc
+    audio_synth.cc
+    bead_layout.cc
+    board_footage.cc
+    camera_rig.cc
+    corpus_generator.cc
+    face_params.cc
+    head_motion.cc
+    lag_model.cc
+    renderer.cc
+    session_generator.cc
+    speaker_model.cc
+    truth_writer.cc
+    utterance_script.cc
+    virtual_face.cc
+    virtual_speaker.cc
+  PUBLIC_DEPS
+    facework::fitting
+    opencv_core
+    opencv_imgproc
+    opencv_imgcodecs
+    opencv_videoio
+)

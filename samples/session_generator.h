@@ -1,0 +1,61 @@
+#ifndef FACEWORK_SAMPLES_SESSION_GENERATOR_H_
+#define FACEWORK_SAMPLES_SESSION_GENERATOR_H_
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+
+#include "core/job.h"
+#include "samples/bead_layout.h"
+#include "samples/camera_rig.h"
+#include "samples/utterance_script.h"
+
+namespace facework {
+
+// How a virtual session is recorded.
+struct SessionSynthOptions {
+  int num_utterances = 2;
+  CameraRigOptions rig;           // 4 cameras, 640 x 480
+  double fps = 100.0;             // every camera, hardware-synchronised
+  uint64_t seed = 1;              // everything is deterministic from it
+  BeadLayoutOptions beads;        // 125 + 6 beads of 3 mm
+  UtteranceOptions utterance;     // phone strings and timing
+  int board_poses = 20;           // calibration views
+  // Video codec: "mjpg" (OpenCV's Motion-JPEG AVI, small and lossy as many
+  // real rigs record), "ffv1" (lossless FFV1 AVI through FFmpeg, large) or
+  // "png" (a lossless image sequence per camera).
+  std::string codec = "mjpg";
+  double exposure_s = 0.004;      // shutter time, centred on the frame time
+  int blur_samples = 4;           // instants per exposure for motion blur
+  int audio_rate_hz = 16000;
+  double head_motion_scale = 1.0; // 0 for a still head
+  int threads = 0;                // 0: all cores; results do not depend on it
+  void Check() const;
+};
+
+struct SessionSynthSummary {
+  int num_frames = 0;
+  int num_cameras = 0;
+  int num_beads = 0;
+  int num_utterances = 0;
+  double duration_s = 0.0;
+};
+
+// Generates a complete session folder (docs/virtual-speaker.md):
+//   session.json, video/<cam>.avi (or frames/<cam>/%05d.png),
+//   calibration/<cam>/board_%02d.png, audio/session.wav,
+//   labels/<utterance>.TextGrid, derived/,
+// and apart from it, what no processing step may read,
+//   ground_truth/: calibration.json, beads.json, face_rest.obj,
+//   params.ftraj, head_pose.ftraj, beads_world.ftraj, beads_head.ftraj,
+//   projections/<cam>.ftraj (u, v and visible fraction per bead),
+//   gestural/<utterance>.TextGrid, boundaries.csv, board_poses.json.
+// Frames are rendered in parallel; the output is identical for any thread
+// count. Reports progress and honours cancellation through `job`; a cancelled
+// or failed run leaves no partial file under its final name.
+SessionSynthSummary GenerateSession(const std::filesystem::path& out, const SessionSynthOptions& options,
+                                    JobControl& job);
+
+}  // namespace facework
+
+#endif  // FACEWORK_SAMPLES_SESSION_GENERATOR_H_

@@ -1,0 +1,289 @@
+#include "samples/utterance_script.h"
+
+#include <algorithm>
+#include <cmath>
+#include <utility>
+
+#include "core/error.h"
+#include "core/strings.h"
+
+namespace facework {
+namespace {
+
+struct Weighted {
+  const char* symbol;
+  double weight;
+};
+
+// Rough French phone frequencies (onsets, codas, nuclei).
+constexpr Weighted kOnsets[] = {{"t", 8}, {"s", 9}, {"l", 9}, {"R", 8}, {"p", 7}, {"k", 7},
+                                {"m", 7}, {"d", 7}, {"n", 5}, {"v", 5}, {"b", 4}, {"Z", 4},
+                                {"f", 4}, {"g", 2}, {"S", 3}, {"z", 3}, {"J", 1}};
+constexpr Weighted kCodas[] = {{"R", 30}, {"l", 15}, {"s", 15}, {"k", 10}, {"t", 10},
+                               {"m", 5},  {"n", 5},  {"p", 5},  {"f", 5}};
+constexpr Weighted kVowels[] = {{"a", 14}, {"e", 10}, {"i", 10}, {"E", 9},  {"@", 7},
+                                {"o", 6},  {"O", 6},  {"u", 7},  {"y", 6},  {"a~", 6},
+                                {"o~", 5}, {"e~", 4}, {"2", 3},  {"9", 3},  {"9~", 1}};
+constexpr Weighted kClusterFirst[] = {{"p", 3}, {"b", 2}, {"t", 3}, {"d", 2},
+                                      {"k", 3}, {"g", 2}, {"f", 2}, {"v", 1}};
+constexpr Weighted kGlides[] = {{"j", 5}, {"w", 4}, {"H", 2}};
+
+template <size_t N>
+const char* Choose(const Weighted (&table)[N], Rng* rng) {
+  double total = 0;
+  for (const Weighted& w : table) total += w.weight;
+  double x = rng->Uniform() * total;
+  for (const Weighted& w : table) {
+    if ((x -= w.weight) < 0) return w.symbol;
+  }
+  return table[N - 1].symbol;
+}
+
+bool IsVowelSymbol(const std::string& s) {
+  for (const Weighted& w : kVowels) {
+    if (s == w.symbol) return true;
+  }
+  return false;
+}
+
+double Dominance(const ScriptSegment& s, double t, bool first, bool last) {
+  double d = 0.0;
+  if (t < s.gestural_start_s && !first) d = s.gestural_start_s - t;
+  if (t > s.gestural_end_s && !last) d = t - s.gestural_end_s;
+  const double u = d / s.tau_s;
+  return u > 6.0 ? 0.0 : std::exp(-u * u);
+}
+
+std::string Triphone(const std::vector<std::string>& phones, size_t i) {
+  const std::string& left = i > 0 ? phones[i - 1] : phones[i];
+  const std::string& right = i + 1 < phones.size() ? phones[i + 1] : phones[i];
+  return StrCat(left, "-", phones[i], "+", right);
+}
+
+}  // namespace
+
+void UtteranceOptions::Check() const {
+  if (min_words < 1 || max_words < min_words) {
+    throw Error(StrCat("utterance options: expected 1 <= min_words <= max_words, got ", min_words,
+                       " and ", max_words));
+  }
+  for (const double sd : {rate_sd, duration_sd, target_scale_sd, target_noise_sd, tau_sd}) {
+    if (!(sd >= 0 && sd < 1)) throw Error(StrCat("utterance options: spreads must be in [0, 1), got ", sd));
+  }
+  if (!(pause_probability >= 0 && pause_probability <= 1)) {
+    throw Error(StrCat("utterance options: pause_probability must be in [0, 1], got ", pause_probability));
+  }
+}
+
+std::vector<std::string> GeneratePhoneString(Rng* rng, const UtteranceOptions& options) {
+  std::vector<std::string> phones = {"_"};
+  const int num_words =
+      options.min_words + static_cast<int>(rng->UniformInt(options.max_words - options.min_words + 1));
+  for (int w = 0; w < num_words; ++w) {
+    if (w > 0 && rng->Bernoulli(options.pause_probability)) phones.push_back("_");
+    const double r = rng->Uniform();
+    const int syllables = r < 0.35 ? 1 : (r < 0.75 ? 2 : 3);
+    for (int s = 0; s < syllables; ++s) {
+      double type = rng->Uniform();
+      // No vowel-vowel hiatus: a V syllable after a vowel becomes CV.
+      if (type >= 0.55 && type < 0.63 && IsVowelSymbol(phones.back())) type = 0.0;
+      if (type < 0.55) {  // CV
+        phones.push_back(Choose(kOnsets, rng));
+        phones.push_back(Choose(kVowels, rng));
+      } else if (type < 0.63) {  // V
+        phones.push_back(Choose(kVowels, rng));
+      } else if (type < 0.78) {  // CVC
+        phones.push_back(Choose(kOnsets, rng));
+        phones.push_back(Choose(kVowels, rng));
+        phones.push_back(Choose(kCodas, rng));
+      } else if (type < 0.88) {  // CCV: obstruent + liquid (no tl, dl)
+        const std::string first = Choose(kClusterFirst, rng);
+        phones.push_back(first);
+        phones.push_back((first == "t" || first == "d" || rng->Bernoulli(0.6)) ? "R" : "l");
+        phones.push_back(Choose(kVowels, rng));
+      } else {  // CGV
+        phones.push_back(Choose(kOnsets, rng));
+        const std::string glide = Choose(kGlides, rng);
+        phones.push_back(glide);
+        if (glide == "H") {
+          phones.push_back(rng->Bernoulli(0.7) ? "i" : "e");
+        } else if (glide == "w") {
+          const char* nuclei[] = {"a", "E", "e~"};
+          phones.push_back(nuclei[rng->UniformInt(3)]);
+        } else {
+          std::string v;
+          do {
+            v = Choose(kVowels, rng);
+          } while (v == "i");
+          phones.push_back(v);
+        }
+      }
+    }
+  }
+  phones.push_back("_");
+  return phones;
+}
+
+std::vector<double> RepairBoundaries(const std::vector<double>& boundaries, double min_gap) {
+  const size_t n = boundaries.size();
+  if (n <= 2) return boundaries;
+  // c_i = b_i - i * gap must be non-decreasing; pool adjacent violators on
+  // the free values 1..n-2, then clamp to the fixed ends.
+  std::vector<double> c(n);
+  for (size_t i = 0; i < n; ++i) c[i] = boundaries[i] - static_cast<double>(i) * min_gap;
+  std::vector<std::pair<double, int>> blocks;  // (mean, count)
+  for (size_t i = 1; i + 1 < n; ++i) {
+    blocks.emplace_back(c[i], 1);
+    while (blocks.size() >= 2 && blocks[blocks.size() - 2].first > blocks.back().first) {
+      const auto [m2, n2] = blocks.back();
+      blocks.pop_back();
+      auto& [m1, n1] = blocks.back();
+      m1 = (m1 * n1 + m2 * n2) / (n1 + n2);
+      n1 += n2;
+    }
+  }
+  std::vector<double> out(n);
+  out[0] = boundaries[0];
+  out[n - 1] = boundaries[n - 1];
+  size_t i = 1;
+  for (const auto& [mean, count] : blocks) {
+    for (int k = 0; k < count; ++k, ++i) {
+      const double ci = std::clamp(mean, c[0], c[n - 1]);
+      out[i] = ci + static_cast<double>(i) * min_gap;
+    }
+  }
+  return out;
+}
+
+UtteranceScript BuildUtterance(const std::vector<std::string>& phones, const SpeakerModel& speaker,
+                               const LagModel& lags, uint64_t corpus_seed, uint64_t utterance_seed,
+                               const std::string& id, double start_s,
+                               const UtteranceOptions& options,
+                               const std::optional<std::vector<double>>& durations_s) {
+  options.Check();
+  const size_t n = phones.size();
+  if (n < 3) throw Error(StrCat("utterance ", Quote(id), ": expected at least silence, a phone and silence"));
+  std::vector<const SpeakerPhone*> info;
+  for (const std::string& p : phones) info.push_back(&speaker.Phone(p));
+  if (info.front()->phone_class != PhoneClass::kSilence || info.back()->phone_class != PhoneClass::kSilence) {
+    throw Error(StrCat("utterance ", Quote(id), ": expected the phone string to start and end with silence"));
+  }
+  if (durations_s && durations_s->size() != n) {
+    throw Error(StrCat("utterance ", Quote(id), ": ", durations_s->size(), " durations for ", n, " phones"));
+  }
+  Rng rng(utterance_seed);
+  // Physiology of the day: target scale and offset, dominance speed.
+  SpeechVector scale{}, shift{};
+  for (int k = 0; k < kNumSpeechParams; ++k) {
+    scale[k] = 1.0 + options.target_scale_sd * rng.Normal();
+    shift[k] = 0.5 * options.target_scale_sd * rng.Normal();
+  }
+  const double tau_scale = std::exp(options.tau_sd * rng.Normal());
+  const double rate = std::exp(options.rate_sd * rng.Normal());
+  // The last syllable: from the last vowel's onset consonants to the end.
+  size_t final_syllable = n - 1;
+  for (size_t i = n - 2; i > 0; --i) {
+    if (IsVowel(info[i]->phone_class)) {
+      final_syllable = i;
+      while (final_syllable > 1 && !IsVowel(info[final_syllable - 1]->phone_class) &&
+             info[final_syllable - 1]->phone_class != PhoneClass::kSilence) {
+        --final_syllable;
+      }
+      break;
+    }
+  }
+  UtteranceScript script;
+  script.id = id;
+  script.start_s = start_s;
+  std::vector<double> acoustic = {start_s};
+  for (size_t i = 0; i < n; ++i) {
+    double d;
+    if (durations_s) {
+      d = (*durations_s)[i];
+      if (!(d > 0)) throw Error(StrCat("utterance ", Quote(id), ": duration ", i, " must be > 0"));
+    } else if (i == 0 || i + 1 == n) {
+      d = rng.Uniform(0.40, 0.65);
+    } else if (info[i]->phone_class == PhoneClass::kSilence) {
+      d = rng.Uniform(0.12, 0.25);
+    } else {
+      d = info[i]->duration_ms / 1000.0 * rate * std::exp(options.duration_sd * rng.Normal());
+      if (i >= final_syllable) d *= options.final_lengthening;
+      d = std::max(d, 0.030);
+    }
+    // Acoustic boundaries on a 0.1 ms grid, like a hand-corrected label file.
+    acoustic.push_back(std::round((acoustic.back() + d) * 1e4) / 1e4);
+  }
+  script.end_s = acoustic.back();
+  // Gestural boundaries: acoustic + context lags + jitter, then repaired.
+  std::vector<double> gestural = acoustic;
+  for (size_t i = 1; i < n; ++i) {
+    BoundaryTruth b;
+    b.segment = static_cast<int>(i);
+    b.context = Triphone(phones, i);
+    b.acoustic_s = acoustic[i];
+    double lag_ms;
+    if (i == 1) {
+      b.kind = "initial";
+      lag_ms = lags.ContextLagMs(corpus_seed, "initial", b.context, lags.utterance_initial());
+    } else if (i + 1 == n) {
+      b.kind = "final";
+      lag_ms = lags.ContextLagMs(corpus_seed, "final", Triphone(phones, i - 1), lags.utterance_final());
+    } else {
+      b.kind = "internal";
+      lag_ms = lags.ContextLagMs(corpus_seed, "onset", b.context, lags.onset(info[i]->phone_class)) +
+               lags.ContextLagMs(corpus_seed, "offset", Triphone(phones, i - 1),
+                                 lags.offset(info[i - 1]->phone_class));
+    }
+    lag_ms += lags.occurrence_sd_ms() * rng.Normal();
+    b.drawn_lag_ms = lag_ms;
+    gestural[i] = acoustic[i] + lag_ms / 1000.0;
+    script.boundaries.push_back(b);
+  }
+  gestural = RepairBoundaries(gestural, lags.min_gestural_ms() / 1000.0);
+  for (BoundaryTruth& b : script.boundaries) {
+    b.gestural_s = gestural[b.segment];
+    b.realised_lag_ms = (b.gestural_s - b.acoustic_s) * 1000.0;
+  }
+  for (size_t i = 0; i < n; ++i) {
+    ScriptSegment s;
+    s.phone = phones[i];
+    s.phone_class = info[i]->phone_class;
+    s.acoustic_start_s = acoustic[i];
+    s.acoustic_end_s = acoustic[i + 1];
+    s.gestural_start_s = gestural[i];
+    s.gestural_end_s = gestural[i + 1];
+    s.tau_s = speaker.TauSeconds(s.phone_class) * tau_scale;
+    for (int k = 0; k < kNumSpeechParams; ++k) {
+      s.target[k] = info[i]->target[k] * scale[k] + shift[k] + options.target_noise_sd * rng.Normal();
+      s.weight[k] = info[i]->weight[k];
+    }
+    script.segments.push_back(s);
+  }
+  return script;
+}
+
+SpeechVector UtteranceScript::SpeechAt(double t) const {
+  SpeechVector numerator{}, denominator{};
+  const size_t n = segments.size();
+  for (size_t i = 0; i < n; ++i) {
+    const ScriptSegment& s = segments[i];
+    const double g = Dominance(s, t, i == 0, i + 1 == n);
+    if (g == 0.0) continue;
+    for (int k = 0; k < kNumSpeechParams; ++k) {
+      const double d = s.weight[k] * g;
+      numerator[k] += d * s.target[k];
+      denominator[k] += d;
+    }
+  }
+  SpeechVector out{};
+  for (int k = 0; k < kNumSpeechParams; ++k) out[k] = numerator[k] / denominator[k];
+  return out;
+}
+
+std::vector<std::string> UtteranceScript::Phones() const {
+  std::vector<std::string> out;
+  for (const ScriptSegment& s : segments) out.push_back(s.phone);
+  return out;
+}
+
+}  // namespace facework

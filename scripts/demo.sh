@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# The demo: generates the sample session and corpus with the virtual speaker,
+# then runs every pipeline step that exists on them. Called by ./dev.sh demo.
+set -euo pipefail
+BUILD_DIR=${1:-build}
+FACEWORK="$BUILD_DIR/cli/facework"
+OUT="$BUILD_DIR/demo"
+rm -rf "$OUT/session" "$OUT/corpus"
+mkdir -p "$OUT"
+echo "== facework demo: outputs in $OUT"
+"$FACEWORK" synth session "$OUT/session"
+"$FACEWORK" synth corpus "$OUT/corpus"
+"$FACEWORK" run --session "$OUT/session"
+cat <<SUMMARY
+== done
+   session (what a real recording holds): $OUT/session
+     videos:        $OUT/session/video/
+     board footage: $OUT/session/calibration/
+     audio, labels: $OUT/session/audio/ $OUT/session/labels/
+     ground truth:  $OUT/session/ground_truth/ (never read by the pipeline)
+   corpus for the HMM stage:          $OUT/corpus
+   pipeline outputs:                  $OUT/session/derived/
+SUMMARY

@@ -1,0 +1,5 @@
+add_subdirectory(core)
+add_subdirectory(segmentation)
+add_subdirectory(capture)
+add_subdirectory(samples)
+add_subdirectory(cli)

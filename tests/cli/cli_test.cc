@@ -1,0 +1,99 @@
+// Runs the facework binary as a user would and checks what it prints and
+// its exit status.
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "core/atomic_file.h"
+
+namespace facework {
+namespace {
+
+struct Result {
+  int status = -1;
+  std::string out;  // stdout and stderr, in order
+};
+
+Result RunFacework(const std::string& args) {
+  const std::string command = std::string(FACEWORK_BINARY) + " " + args + " 2>&1";
+  FILE* pipe = ::popen(command.c_str(), "r");
+  Result r;
+  if (!pipe) return r;
+  std::array<char, 4096> buffer;
+  size_t n;
+  while ((n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0) r.out.append(buffer.data(), n);
+  const int status = ::pclose(pipe);
+  r.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+int Lines(const std::string& text) {
+  int lines = 0;
+  for (const char c : text) lines += c == '\n';
+  return lines;
+}
+
+TEST(Cli, HelpListsTheSteps) {
+  const Result r = RunFacework("--help");
+  EXPECT_EQ(r.status, 0);
+  for (const char* step : {"synth", "check", "run"}) EXPECT_NE(r.out.find(step), std::string::npos) << r.out;
+  const Result synth = RunFacework("synth session --help");
+  EXPECT_EQ(synth.status, 0);
+  for (const char* option : {"--utterances", "--cameras", "--fps", "--size", "--seed", "--threads", "--quiet"}) {
+    EXPECT_NE(synth.out.find(option), std::string::npos) << option;
+  }
+  EXPECT_EQ(RunFacework("check --help").status, 0);
+  EXPECT_NE(RunFacework("check --help").out.find("--session"), std::string::npos);
+}
+
+TEST(Cli, Version) {
+  const Result r = RunFacework("--version");
+  EXPECT_EQ(r.status, 0);
+  EXPECT_EQ(r.out.rfind("facework ", 0), 0u) << r.out;
+}
+
+TEST(Cli, UserErrorsExitOneWithOneLine) {
+  const Result no_step = RunFacework("");
+  EXPECT_EQ(no_step.status, 1);
+  const Result unknown = RunFacework("check --session /tmp --bogus");
+  EXPECT_EQ(unknown.status, 1);
+  EXPECT_EQ(Lines(unknown.out), 1) << unknown.out;
+  const Result missing = RunFacework("check --session /nonexistent/session");
+  EXPECT_EQ(missing.status, 1);
+  EXPECT_NE(missing.out.find("/nonexistent/session/session.json"), std::string::npos) << missing.out;
+  EXPECT_EQ(Lines(missing.out), 1) << missing.out;
+  const Result bad_size = RunFacework("synth session /tmp/facework_cli_never --size 640by480");
+  EXPECT_EQ(bad_size.status, 1);
+  EXPECT_NE(bad_size.out.find("--size"), std::string::npos) << bad_size.out;
+  EXPECT_FALSE(std::filesystem::exists("/tmp/facework_cli_never/session.json"));
+}
+
+TEST(Cli, CheckNamesTheBadField) {
+  const auto dir = std::filesystem::temp_directory_path() / ("facework_cli_" + std::to_string(::getpid()));
+  WriteFileAtomically(dir / "session.json", R"({"format": "facework-session", "format_version": 1, "cameras": []})");
+  const Result r = RunFacework("check --session " + dir.string());
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.out.find("session.json: /cameras: expected at least one camera"), std::string::npos) << r.out;
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Cli, SynthCorpusThenQuiet) {
+  const auto dir = std::filesystem::temp_directory_path() / ("facework_cli_corpus_" + std::to_string(::getpid()));
+  const Result r = RunFacework("synth corpus " + dir.string() + " --utterances 3 --test 1 --no-beads");
+  EXPECT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("3 utterances"), std::string::npos) << r.out;
+  EXPECT_TRUE(std::filesystem::exists(dir / "corpus.json"));
+  const Result quiet = RunFacework("synth corpus " + dir.string() + " --utterances 2 --test 1 --no-beads --quiet");
+  EXPECT_EQ(quiet.status, 0);
+  EXPECT_TRUE(quiet.out.empty()) << quiet.out;
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace facework

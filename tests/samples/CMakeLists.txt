@@ -1,0 +1,5 @@
+facework_add_test(samples virtual_face DEPS facework::samples)
+facework_add_test(samples utterance_script DEPS facework::samples)
+facework_add_test(samples session_generator DEPS facework::samples)
+facework_add_test(samples renderer DEPS facework::samples)
+facework_add_test(samples corpus_generator DEPS facework::samples)
