@@ -14,6 +14,7 @@ namespace {
 struct SynthSessionArgs {
   std::string out;
   std::string size = "640x480";
+  bool no_espeak = false;
   SessionSynthOptions synth;
   CommonOptions common;
 };
@@ -64,10 +65,13 @@ void AddSynthCommands(CLI::App* app) {
   session->add_option("--board-poses", s->synth.board_poses, "Calibration board views")->capture_default_str();
   session->add_option("--head-motion", s->synth.head_motion_scale, "Scale of the head motion (0: still)")
       ->capture_default_str();
+  session->add_flag("--no-espeak", s->no_espeak,
+                    "Voice the utterances with the formant synthesiser and time them with the duration model");
   AddCommonOptions(session, &s->common, false);
   session->callback([s]() {
     ParseSize(s->size, &s->synth.rig.width, &s->synth.rig.height);
     s->synth.threads = s->common.threads;
+    s->synth.espeak = !s->no_espeak;
     StepJob step(s->common);
     const auto start = std::chrono::steady_clock::now();
     const SessionSynthSummary summary = GenerateSession(s->out, s->synth, step.job());

@@ -5,6 +5,9 @@ facework_embed_files(${CMAKE_CURRENT_BINARY_DIR}/embedded_data.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/data/phasing.json
 )
 
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ESPEAK_NG REQUIRED IMPORTED_TARGET espeak-ng)
+
 facework_add_library(samples
   SOURCES
     ${CMAKE_CURRENT_BINARY_DIR}/embedded_data.cc
@@ -13,6 +16,7 @@ facework_add_library(samples
     board_footage.cc
     camera_rig.cc
     corpus_generator.cc
+    espeak_voice.cc
     face_params.cc
     head_motion.cc
     lag_model.cc
@@ -29,4 +33,6 @@ facework_add_library(samples
     opencv_imgproc
     opencv_imgcodecs
     opencv_videoio
+  PRIVATE_DEPS
+    PkgConfig::ESPEAK_NG
 )

@@ -19,6 +19,7 @@
 #include "segmentation/textgrid_io.h"
 #include "samples/audio_synth.h"
 #include "samples/board_footage.h"
+#include "samples/espeak_voice.h"
 #include "capture/board.h"
 #include "samples/renderer.h"
 #include "samples/truth_writer.h"
@@ -41,6 +42,7 @@ enum SeedStream : uint64_t {
   kStreamBoard,
   kStreamBoardNoise,
   kStreamAudio,
+  kStreamTiming,
 };
 
 std::array<float, 3> LinearAlbedo(const PaletteColour& colour) {
@@ -161,16 +163,43 @@ SessionSynthSummary GenerateSession(const fs::path& out, const SessionSynthOptio
       if (p.name == b.colour) albedo.push_back(LinearAlbedo(p));
     }
   }
-  // The utterances, back to back on the session clock.
+  // The utterances, back to back on the session clock. Each is spoken by
+  // espeak-ng when it can be, and its phone events give the acoustic
+  // segmentation; otherwise the duration model times it and the formant
+  // synthesiser voices it.
   std::vector<UtteranceScript> scripts;
+  std::vector<std::vector<float>> voices;
+  std::vector<bool> spoken_by_espeak;
+  int audio_rate = 0;
   Rng phone_rng(DeriveSeed(seed, kStreamPhones));
   double clock = 0.0;
   for (int u = 0; u < options.num_utterances; ++u) {
     const std::vector<std::string> phones = GeneratePhoneString(&phone_rng, options.utterance);
-    scripts.push_back(BuildUtterance(phones, speaker_model, lag_model, seed, DeriveSeed(seed, kStreamUtterance, u),
-                                     StrCat("utt", u < 9 ? "0" : "", u + 1), clock, options.utterance));
+    const std::string id = StrCat("utt", u < 9 ? "0" : "", u + 1);
+    Rng timing(DeriveSeed(seed, kStreamTiming, u));
+    std::vector<double> silences(phones.size(), 0.0);
+    for (size_t i = 0; i < phones.size(); ++i) {
+      if (phones[i] != "_") continue;
+      silences[i] = (i == 0 || i + 1 == phones.size()) ? timing.Uniform(0.40, 0.65) : timing.Uniform(0.12, 0.25);
+    }
+    const double words_per_minute = 165.0 * std::exp(options.utterance.rate_sd * timing.Normal());
+    std::optional<SpokenUtterance> spoken;
+    if (options.espeak) spoken = SpeakFrench(phones, silences, words_per_minute);
+    if (spoken && (audio_rate == 0 || audio_rate == spoken->sample_rate_hz)) {
+      audio_rate = spoken->sample_rate_hz;
+      scripts.push_back(BuildUtterance(phones, speaker_model, lag_model, seed, DeriveSeed(seed, kStreamUtterance, u),
+                                       id, clock, options.utterance, spoken->durations_s));
+      voices.push_back(std::move(spoken->samples));
+      spoken_by_espeak.push_back(true);
+    } else {
+      scripts.push_back(BuildUtterance(phones, speaker_model, lag_model, seed, DeriveSeed(seed, kStreamUtterance, u),
+                                       id, clock, options.utterance));
+      voices.emplace_back();
+      spoken_by_espeak.push_back(false);
+    }
     clock = scripts.back().end_s;
   }
+  if (audio_rate == 0) audio_rate = options.audio_rate_hz;
   const Performance performance(scripts, HeadMotion(DeriveSeed(seed, kStreamHead), clock, options.head_motion_scale),
                                 SmileTrack(DeriveSeed(seed, kStreamSmile), clock));
   const std::vector<Camera> cameras = MakeCameraRig(options.rig, DeriveSeed(seed, kStreamRig));
@@ -192,14 +221,18 @@ SessionSynthSummary GenerateSession(const fs::path& out, const SessionSynthOptio
   }
   WriteBoundaryTruthCsv(scripts, truth / "boundaries.csv");
   {
-    const int rate = options.audio_rate_hz;
-    std::vector<float> audio(static_cast<size_t>(std::ceil(clock * rate)), 0.0f);
+    std::vector<float> audio(static_cast<size_t>(std::ceil(clock * audio_rate)), 0.0f);
+    nlohmann::json sources = {{"format", "facework-audio-truth"}, {"sample_rate_hz", audio_rate}};
     for (size_t u = 0; u < scripts.size(); ++u) {
-      const std::vector<float> part = SynthesizeUtteranceAudio(scripts[u], rate, DeriveSeed(seed, kStreamAudio, u));
-      const auto at = static_cast<size_t>(std::llround(scripts[u].start_s * rate));
+      const std::vector<float> part = spoken_by_espeak[u]
+                                          ? voices[u]
+                                          : SynthesizeUtteranceAudio(scripts[u], audio_rate, DeriveSeed(seed, kStreamAudio, u));
+      const auto at = static_cast<size_t>(std::llround(scripts[u].start_s * audio_rate));
       for (size_t i = 0; i < part.size() && at + i < audio.size(); ++i) audio[at + i] = part[i];
+      sources["utterances"][scripts[u].id] = spoken_by_espeak[u] ? "espeak-ng" : "formant-synthesiser";
     }
-    WriteWav(out / "audio" / "session.wav", audio, rate);
+    WriteWav(out / "audio" / "session.wav", audio, audio_rate);
+    WriteFileAtomically(truth / "audio.json", sources.dump(1) + "\n");
     session.audio = "audio/session.wav";
   }
   // Calibration footage: every camera films every board pose.

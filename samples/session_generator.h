@@ -27,7 +27,11 @@ struct SessionSynthOptions {
   std::string codec = "mjpg";
   double exposure_s = 0.004;      // shutter time, centred on the frame time
   int blur_samples = 4;           // instants per exposure for motion blur
-  int audio_rate_hz = 16000;
+  // Speak the utterances with espeak-ng (its phone events then give the
+  // acoustic segmentation); without it, or where its phones do not match,
+  // the duration model times them and a formant synthesiser voices them.
+  bool espeak = true;
+  int audio_rate_hz = 16000;      // for the formant synthesiser alone
   double head_motion_scale = 1.0; // 0 for a still head
   int threads = 0;                // 0: all cores; results do not depend on it
   void Check() const;
@@ -49,7 +53,8 @@ struct SessionSynthSummary {
 //   ground_truth/: calibration.json, beads.json, face_rest.obj,
 //   params.ftraj, head_pose.ftraj, beads_world.ftraj, beads_head.ftraj,
 //   projections/<cam>.ftraj (u, v and visible fraction per bead),
-//   gestural/<utterance>.TextGrid, boundaries.csv, board_poses.json.
+//   gestural/<utterance>.TextGrid, boundaries.csv, board_poses.json,
+//   audio.json (which voice spoke each utterance).
 // Frames are rendered in parallel; the output is identical for any thread
 // count. Reports progress and honours cancellation through `job`; a cancelled
 // or failed run leaves no partial file under its final name.

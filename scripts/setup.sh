@@ -27,6 +27,7 @@ PACKAGES=(
   sptk                  # real peer: SPTK mlpg for parameter generation tests
   opencv-doc            # real calibration images (stereo set) for calibration tests
   espeak-ng             # French speech for the virtual speaker's audio track
+  libespeak-ng-dev      # its C API (phoneme events give the acoustic segmentation)
 )
 
 if [[ "${1:-}" == "--print" ]]; then
