@@ -80,10 +80,7 @@ CorpusSummary GenerateCorpus(const fs::path& out, const CorpusOptions& options, 
       const Rigid3d world_from_head = performance.WorldFromHead(t);
       for (int k = 0; k < kNumFaceParams; ++k) truth_params.Set(f, k, p[k]);
       for (int k = 0; k < kNumSpeechParams; ++k) measured.Set(f, k, p[k] + options.measurement_noise * noise.Normal());
-      const Eigen::Quaterniond& q = world_from_head.rotation;
-      const double values[7] = {q.w(), q.x(), q.y(), q.z(), world_from_head.translation.x(),
-                                world_from_head.translation.y(), world_from_head.translation.z()};
-      for (int k = 0; k < 7; ++k) pose.Set(f, k, values[k]);
+      SetPose(f, world_from_head, &pose);
       if (!options.write_beads) continue;
       speaker.Pose(p, nullptr, nullptr, &centres);
       for (size_t b = 0; b < centres.size(); ++b) {

@@ -68,6 +68,21 @@ std::vector<Light> LightsInCamera(const Camera& camera) {
 }
 constexpr float kAmbient = 0.16f;
 
+// Blinn-Phong terms of all lights at a point with unit normal n seen along
+// unit view: the Lambert sum and the specular sum (white light).
+void BlinnPhong(const std::vector<Light>& lights, const Eigen::Vector3f& n, const Eigen::Vector3f& view,
+                int shininess, float* diffuse, float* specular) {
+  *diffuse = 0.0f;
+  *specular = 0.0f;
+  for (const Light& light : lights) {
+    const float nl = n.dot(light.direction);
+    if (nl <= 0) continue;
+    *diffuse += light.intensity * nl;
+    const Eigen::Vector3f half = (light.direction + view).normalized();
+    *specular += light.intensity * PowInt(std::max(0.0f, n.dot(half)), shininess);
+  }
+}
+
 // sRGB-like encoding of linear values in [0, 2) to 8 bits, by table.
 const std::vector<uint8_t>& EncodeTable() {
   static const std::vector<uint8_t> table = [] {
@@ -327,16 +342,9 @@ void FaceRenderer::Render(const FaceScene& scene, uint64_t noise_seed, cv::Mat* 
           if (lip > 0.3f) shininess = 40;
         }
       }
-      float diffuse = kAmbient;
-      float specular = 0.0f;
-      for (const Light& light : lights) {
-        const float nl = n.dot(light.direction);
-        if (nl <= 0) continue;
-        diffuse += light.intensity * nl;
-        const Eigen::Vector3f half = (light.direction + view).normalized();
-        specular += light.intensity * PowInt(std::max(0.0f, n.dot(half)), shininess);
-      }
-      out[x] = albedo * diffuse + cv::Vec3f(1, 1, 1) * (ks * specular);
+      float diffuse, specular;
+      BlinnPhong(lights, n, view, shininess, &diffuse, &specular);
+      out[x] = albedo * (kAmbient + diffuse) + cv::Vec3f(1, 1, 1) * (ks * specular);
     }
   }
   // Beads, far to near, ray-traced against the depth buffer.
@@ -395,16 +403,9 @@ void FaceRenderer::Render(const FaceScene& scene, uint64_t noise_seed, cv::Mat* 
             ++hits;
             const Eigen::Vector3f n = ((t * d - c) / radius).cast<float>();
             const Eigen::Vector3f view = -d.normalized().cast<float>();
-            float diffuse = kAmbient + 0.05f;
-            float specular = 0.0f;
-            for (const Light& light : lights) {
-              const float nl = n.dot(light.direction);
-              if (nl <= 0) continue;
-              diffuse += light.intensity * nl;
-              const Eigen::Vector3f half = (light.direction + view).normalized();
-              specular += light.intensity * PowInt(std::max(0.0f, n.dot(half)), 64);
-            }
-            sum += albedo * diffuse + cv::Vec3f(1, 1, 1) * (0.7f * specular);
+            float diffuse, specular;
+            BlinnPhong(lights, n, view, 64, &diffuse, &specular);
+            sum += albedo * (kAmbient + 0.05f + diffuse) + cv::Vec3f(1, 1, 1) * (0.7f * specular);
           }
         }
         if (inside && hits > 0) {

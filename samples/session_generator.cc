@@ -313,10 +313,7 @@ SessionSynthSummary GenerateSession(const fs::path& out, const SessionSynthOptio
       }
       // Ground truth at the frame time (mid-exposure).
       for (int i = 0; i < kNumFaceParams; ++i) params.Set(frame, i, p[i]);
-      const Eigen::Quaterniond& q = world_from_head.rotation;
-      const double pose_values[7] = {q.w(), q.x(), q.y(), q.z(), world_from_head.translation.x(),
-                                     world_from_head.translation.y(), world_from_head.translation.z()};
-      for (int i = 0; i < 7; ++i) head_pose.Set(frame, i, pose_values[i]);
+      SetPose(frame, world_from_head, &head_pose);
       std::vector<Eigen::Vector3d> world(num_beads);
       for (int b = 0; b < num_beads; ++b) {
         world[b] = world_from_head * centres[b];

@@ -101,4 +101,11 @@ std::vector<std::string> BeadChannelNames(const std::vector<VirtualBead>& beads)
 
 std::vector<std::string> PoseChannelNames() { return {"qw", "qx", "qy", "qz", "tx", "ty", "tz"}; }
 
+void SetPose(int64_t frame, const Rigid3d& pose, Trajectory* trajectory) {
+  const Eigen::Quaterniond& q = pose.rotation;
+  const double values[7] = {q.w(), q.x(), q.y(), q.z(), pose.translation.x(), pose.translation.y(),
+                            pose.translation.z()};
+  for (int i = 0; i < 7; ++i) trajectory->Set(frame, i, values[i]);
+}
+
 }  // namespace facework

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "core/rigid3.h"
+#include "core/trajectory.h"
 #include "samples/bead_layout.h"
 #include "samples/head_motion.h"
 #include "samples/lag_model.h"
@@ -63,6 +64,8 @@ class Performance {
 std::vector<std::string> BeadChannelNames(const std::vector<VirtualBead>& beads);
 // "qw", "qx", "qy", "qz", "tx", "ty", "tz" for head pose trajectories.
 std::vector<std::string> PoseChannelNames();
+// Writes a pose into frame `frame` of a trajectory with PoseChannelNames().
+void SetPose(int64_t frame, const Rigid3d& pose, Trajectory* trajectory);
 
 }  // namespace facework
 
