@@ -67,6 +67,10 @@ void AddSynthCommands(CLI::App* app) {
       ->capture_default_str();
   session->add_flag("--no-espeak", s->no_espeak,
                     "Voice the utterances with the formant synthesiser and time them with the duration model");
+  session->add_option("--speaker", s->synth.utterance.speaker_file,
+                      "Phone set and articulatory targets (JSON like samples/data/french_speaker.json)");
+  session->add_option("--phasing", s->synth.utterance.phasing_file,
+                      "Gestural lag distributions (JSON like samples/data/phasing.json)");
   AddCommonOptions(session, &s->common, false);
   session->callback([s]() {
     ParseSize(s->size, &s->synth.rig.width, &s->synth.rig.height);
@@ -91,6 +95,10 @@ void AddSynthCommands(CLI::App* app) {
   corpus->add_option("--seed", c->corpus.seed, "Random seed")->capture_default_str();
   corpus->add_option("--fps", c->corpus.fps, "Parameter frame rate [Hz]")->capture_default_str();
   corpus->add_flag("--no-beads", c->no_beads, "Do not write 3-D bead trajectories");
+  corpus->add_option("--speaker", c->corpus.utterance.speaker_file,
+                     "Phone set and articulatory targets (JSON like samples/data/french_speaker.json)");
+  corpus->add_option("--phasing", c->corpus.utterance.phasing_file,
+                     "Gestural lag distributions (JSON like samples/data/phasing.json)");
   AddCommonOptions(corpus, &c->common, false);
   corpus->callback([c]() {
     c->corpus.write_beads = !c->no_beads;

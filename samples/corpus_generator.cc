@@ -37,6 +37,9 @@ void CorpusOptions::Check() const {
 
 CorpusSummary GenerateCorpus(const fs::path& out, const CorpusOptions& options, JobControl& job) {
   options.Check();
+  // Configuration first, so that a bad file creates nothing.
+  const SpeakerModel speaker_model = SpeakerModel::FromFileOrDefault(options.utterance.speaker_file);
+  const LagModel lag_model = LagModel::FromFileOrDefault(options.utterance.phasing_file);
   const uint64_t seed = options.seed;
   const fs::path truth = out / "ground_truth";
   for (const char* dir : {"labels", "params", "ground_truth/params", "ground_truth/head_pose", "ground_truth/gestural"}) {
@@ -47,8 +50,6 @@ CorpusSummary GenerateCorpus(const fs::path& out, const CorpusOptions& options, 
     fs::create_directories(truth / "beads_head");
   }
   const VirtualSpeaker speaker(options.beads);
-  const SpeakerModel speaker_model = SpeakerModel::Default();
-  const LagModel lag_model = LagModel::Default();
   const int n = options.num_utterances;
   std::vector<UtteranceScript> scripts(static_cast<size_t>(n));
   std::vector<int64_t> frames(static_cast<size_t>(n));

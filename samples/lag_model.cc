@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/json_reader.h"
 #include "samples/embedded_data.h"
@@ -66,6 +67,10 @@ LagModel LagModel::Parse(std::string_view json_text, const std::string& name) {
   model.occurrence_sd_ms_ = root.Member("occurrence_sd").NumberInRange(0, 100);
   model.min_gestural_ms_ = root.Member("min_gestural_ms").NumberInRange(1, 200);
   return model;
+}
+
+LagModel LagModel::FromFileOrDefault(const std::string& path) {
+  return path.empty() ? Default() : Parse(ReadFile(path), path);
 }
 
 double LagModel::ContextLagMs(uint64_t seed, std::string_view kind, std::string_view context,

@@ -33,6 +33,8 @@ class LagModel {
  public:
   static LagModel Default();
   static LagModel Parse(std::string_view json_text, const std::string& name);
+  // Reads a lag file; an empty path gives Default().
+  static LagModel FromFileOrDefault(const std::string& path);
 
   const LagDistribution& onset(PhoneClass c) const { return onset_[static_cast<int>(c)]; }
   const LagDistribution& offset(PhoneClass c) const { return offset_[static_cast<int>(c)]; }

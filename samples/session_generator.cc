@@ -146,6 +146,9 @@ void SessionSynthOptions::Check() const {
 
 SessionSynthSummary GenerateSession(const fs::path& out, const SessionSynthOptions& options, JobControl& job) {
   options.Check();
+  // Configuration first, so that a bad file creates nothing.
+  const SpeakerModel speaker_model = SpeakerModel::FromFileOrDefault(options.utterance.speaker_file);
+  const LagModel lag_model = LagModel::FromFileOrDefault(options.utterance.phasing_file);
   const uint64_t seed = options.seed;
   const fs::path truth = out / "ground_truth";
   for (const char* dir : {"labels", "audio", "derived", "ground_truth/projections", "ground_truth/gestural"}) {
@@ -153,8 +156,6 @@ SessionSynthSummary GenerateSession(const fs::path& out, const SessionSynthOptio
   }
   job.Begin("preparing the speaker", 0);
   const VirtualSpeaker speaker(options.beads);
-  const SpeakerModel speaker_model = SpeakerModel::Default();
-  const LagModel lag_model = LagModel::Default();
   const std::vector<PaletteColour> palette =
       options.beads.palette.empty() ? DefaultPalette() : options.beads.palette;
   std::vector<std::array<float, 3>> albedo;

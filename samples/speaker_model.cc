@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/json_reader.h"
 #include "samples/embedded_data.h"
@@ -93,6 +94,10 @@ SpeakerModel SpeakerModel::Parse(std::string_view json_text, const std::string& 
   }
   if (!has_silence) phones.Fail("expected a phone of class \"silence\"");
   return model;
+}
+
+SpeakerModel SpeakerModel::FromFileOrDefault(const std::string& path) {
+  return path.empty() ? Default() : Parse(ReadFile(path), path);
 }
 
 const SpeakerPhone* SpeakerModel::Find(std::string_view symbol) const {

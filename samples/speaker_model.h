@@ -53,6 +53,8 @@ class SpeakerModel {
   // Parses a speaker file; errors name the file, the JSON pointer and what
   // was expected.
   static SpeakerModel Parse(std::string_view json_text, const std::string& name);
+  // Reads a speaker file; an empty path gives Default().
+  static SpeakerModel FromFileOrDefault(const std::string& path);
 
   const std::vector<SpeakerPhone>& phones() const { return phones_; }
   // The phone with a symbol, or nullptr.

@@ -70,6 +70,11 @@ struct UtteranceOptions {
   double tau_sd = 0.08;             // log time-constant variation, per utterance
   int min_words = 3;
   int max_words = 7;
+  // The speaker's phones and targets, and the phasing lags: JSON files laid
+  // out like samples/data/french_speaker.json and phasing.json; empty for
+  // those (embedded in the binary).
+  std::string speaker_file;
+  std::string phasing_file;
   void Check() const;
 };
 
