@@ -1,1 +1,2 @@
 facework_add_program(bench_synth SOURCES synth_bench.cc DEPS facework::samples)
+facework_add_program(bench_calibration_eval SOURCES calibration_eval.cc DEPS facework::samples)

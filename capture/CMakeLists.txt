@@ -1,10 +1,18 @@
 facework_add_library(capture
   SOURCES
     board.cc
+    board_detector.cc
     calibration_io.cc
+    media_reader.cc
+    rig_calibration.cc
     session.cc
   PUBLIC_DEPS
     facework::segmentation
+    Ceres::ceres
     opencv_core
+    opencv_imgproc
+    opencv_imgcodecs
+    opencv_videoio
+    opencv_calib3d
     opencv_aruco
 )

@@ -1,5 +1,6 @@
 facework_add_library(cli
   SOURCES
+    calibrate_command.cc
     command.cc
     check_command.cc
     progress_bar.cc

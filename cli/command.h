@@ -43,10 +43,12 @@ void Say(const CommonOptions& options, const std::string& line);
 // Registration of each group of steps (one file each).
 void AddSynthCommands(CLI::App* app);
 void AddCheckCommand(CLI::App* app);
+void AddCalibrateCommand(CLI::App* app);
 void AddRunCommand(CLI::App* app);
 
-// The check step, shared by `check` and `run`.
+// The steps, shared by their own command and `run`.
 void RunCheck(const CommonOptions& options);
+void RunCalibrate(const CommonOptions& options);
 
 }  // namespace facework
 

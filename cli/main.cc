@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
   });
   facework::AddSynthCommands(&app);
   facework::AddCheckCommand(&app);
+  facework::AddCalibrateCommand(&app);
   facework::AddRunCommand(&app);
   try {
     app.parse(argc, argv);

@@ -8,12 +8,13 @@ namespace facework {
 void AddRunCommand(CLI::App* app) {
   auto options = std::make_shared<CommonOptions>();
   CLI::App* run = app->add_subcommand(
-      "run", "Run the whole pipeline on a session: every step that exists so far, in order (today: check)");
+      "run", "Run the whole pipeline on a session: every step that exists so far, in order (today: check, calibrate)");
   AddCommonOptions(run, options.get(), true);
   run->callback([options]() {
-    // Steps join here as they land: calibrate, track, triangulate, fill,
-    // fit, pca, analyze, train, phase, synthesize, evaluate.
+    // Steps join here as they land: track, triangulate, fill, fit, pca,
+    // analyze, train, phase, synthesize, evaluate.
     RunCheck(*options);
+    RunCalibrate(*options);
   });
 }
 

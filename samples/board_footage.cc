@@ -21,13 +21,19 @@ std::vector<Rigid3d> MakeBoardPoses(const BoardSpec& board, int num_poses, uint6
     // some cameras see it badly or not at all.
     const bool hard = i % 5 == 4;
     const double side = (i / 5) % 2 == 0 ? 1.0 : -1.0;
-    Eigen::Vector3d centre(rng.Uniform(-0.05, 0.05), rng.Uniform(-0.07, 0.03), rng.Uniform(-0.08, 0.08));
-    double tilt_x = rng.Uniform(-35, 35), tilt_y = rng.Uniform(-35, 35);
+    // Centres spread so that the board reaches every part of the images
+    // (the principal point and the distortion are only seen there), tilts
+    // of 15-45 degrees so that the focal length is seen.
+    Eigen::Vector3d centre(rng.Uniform(-0.08, 0.08), rng.Uniform(-0.09, 0.03), rng.Uniform(-0.10, 0.08));
+    // The operator turns the board towards one part of the rig or another
+    // (a yaw across the cameras' arc), then tilts it.
+    const auto draw_tilt = [&rng]() { return (rng.Bernoulli(0.5) ? 1.0 : -1.0) * rng.Uniform(10, 40); };
+    double tilt_x = draw_tilt(), tilt_y = rng.Uniform(-50, 50) + 0.5 * draw_tilt();
     if (hard) {
-      centre.x() += side * 0.13;
+      centre.x() = side * rng.Uniform(0.12, 0.15);
       tilt_y = side * rng.Uniform(50, 65);
     }
-    const double roll = rng.Uniform(-25, 25);
+    const double roll = rng.Uniform(-30, 30);
     constexpr double kDeg = M_PI / 180.0;
     // Base orientation: printed face towards +z (the rig), board x along
     // world x, board y down.

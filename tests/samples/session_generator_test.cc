@@ -14,6 +14,7 @@
 
 #include "capture/board.h"
 #include "capture/calibration_io.h"
+#include "capture/rig_calibration.h"
 #include "capture/session.h"
 #include "core/error.h"
 #include "core/atomic_file.h"
@@ -31,7 +32,7 @@ SessionSynthOptions SmallSession(int threads) {
   o.rig.num_cameras = 3;
   o.fps = 30;
   o.exposure_s = 0.004;
-  o.board_poses = 6;
+  o.board_poses = 12;
   o.codec = "png";
   o.seed = 17;
   o.threads = threads;
@@ -197,6 +198,24 @@ TEST(SessionSynthOptions, InvalidInput) {
   o = SessionSynthOptions();
   o.fps = 2;
   EXPECT_THROW(o.Check(), Error);
+}
+
+}  // namespace
+}  // namespace facework
+
+namespace facework {
+namespace {
+
+// The calibrate step on the generated footage: a working rig, close to the truth.
+TEST(GenerateSession, FootageCalibrates) {
+  const Session session = LoadSession(Generated());
+  const RigCalibrationResult r = CalibrateSession(session, RigCalibrationOptions{}, NullJob());
+  EXPECT_LT(r.rms_px, 0.5);
+  const Calibration truth = ReadCalibration(Generated() / "ground_truth" / "calibration.json");
+  for (const CameraCalibration& c : r.calibration.cameras) {
+    const Camera& g = truth.Find(c.camera.id)->camera;
+    EXPECT_NEAR(c.camera.intrinsics.fx() / g.intrinsics.fx(), 1.0, 0.01) << c.camera.id;
+  }
 }
 
 }  // namespace

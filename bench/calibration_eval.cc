@@ -1,0 +1,246 @@
+// Evaluates the rig calibration (issue 4, part 1) in one process, each result
+// beside its baseline:
+//  A. the virtual speaker's session against its ground truth, for our Ceres
+//     bundle adjustment and for the OpenCV baseline it starts from
+//     (calibrateCamera per camera, extrinsics chained through shared views);
+//     targets: focal length within 0.3 %, principal point within 1.5 px,
+//     camera rotation within 0.1 degrees, camera centre within 1 mm;
+//  B. OpenCV's own stereo images (Debian's opencv-doc) against
+//     cv::stereoCalibrate with the same model and the same corners;
+//     targets: RMS within 0.01 px of OpenCV's, intrinsics within 1 %.
+//   bench_calibration_eval [--session DIR] [--stereo-dir DIR]
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include <Eigen/SVD>
+#include <nlohmann/json.hpp>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "capture/board.h"
+#include "capture/calibration_io.h"
+#include "capture/rig_calibration.h"
+#include "core/error.h"
+#include "core/json_reader.h"
+#include "core/random.h"
+#include "samples/session_generator.h"
+
+namespace fs = std::filesystem;
+using namespace facework;
+
+namespace {
+
+// The rigid transform gt_from_est that best maps estimated camera centres
+// onto the true ones (Kabsch), so that errors do not depend on the gauge.
+Rigid3d AlignCentres(const Calibration& est, const Calibration& gt) {
+  std::vector<Eigen::Vector3d> a, b;
+  for (const CameraCalibration& c : est.cameras) {
+    a.push_back(c.camera.Centre());
+    b.push_back(gt.Find(c.camera.id)->camera.Centre());
+  }
+  Eigen::Vector3d ma = Eigen::Vector3d::Zero(), mb = Eigen::Vector3d::Zero();
+  for (size_t i = 0; i < a.size(); ++i) {
+    ma += a[i] / a.size();
+    mb += b[i] / b.size();
+  }
+  Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
+  for (size_t i = 0; i < a.size(); ++i) h += (a[i] - ma) * (b[i] - mb).transpose();
+  Eigen::JacobiSVD<Eigen::Matrix3d> svd(h, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
+  d(2, 2) = (svd.matrixV() * svd.matrixU().transpose()).determinant() < 0 ? -1 : 1;
+  const Eigen::Matrix3d r = svd.matrixV() * d * svd.matrixU().transpose();
+  return Rigid3d(Eigen::Quaterniond(r), mb - r * ma);
+}
+
+struct Errors {
+  double focal_pct = 0, principal_px = 0, rotation_deg = 0, centre_mm = 0;
+};
+
+Errors Worst(const Calibration& est, const Calibration& gt, bool print, const char* label) {
+  const Rigid3d align = AlignCentres(est, gt);
+  Errors worst;
+  for (const CameraCalibration& c : est.cameras) {
+    const Camera& e = c.camera;
+    const Camera& g = gt.Find(e.id)->camera;
+    const double focal = 100.0 * std::max(std::abs(e.intrinsics.fx() / g.intrinsics.fx() - 1),
+                                          std::abs(e.intrinsics.fy() / g.intrinsics.fy() - 1));
+    const double principal = std::hypot(e.intrinsics.cx() - g.intrinsics.cx(), e.intrinsics.cy() - g.intrinsics.cy());
+    const Rigid3d world_from_camera = align * e.world_from_camera;
+    const double rotation = RotationErrorRad(world_from_camera, g.world_from_camera) * 180.0 / M_PI;
+    const double centre = 1000.0 * (world_from_camera.translation - g.world_from_camera.translation).norm();
+    if (print) {
+      std::printf("  %-9s %-5s  focal %7.3f %%  principal %6.2f px  rotation %7.4f deg  centre %7.3f mm\n", label,
+                  e.id.c_str(), focal, principal, rotation, centre);
+    }
+    worst.focal_pct = std::max(worst.focal_pct, focal);
+    worst.principal_px = std::max(worst.principal_px, principal);
+    worst.rotation_deg = std::max(worst.rotation_deg, rotation);
+    worst.centre_mm = std::max(worst.centre_mm, centre);
+  }
+  return worst;
+}
+
+const char* Verdict(double value, double target) { return value <= target ? "pass" : "FAIL"; }
+
+// The detections replaced by the true corner projections plus 0.15 px of
+// noise: what the calibration would give with a near-perfect detector, to
+// tell detection errors from the geometry of the views.
+std::vector<CameraViews> OracleViews(const std::vector<CameraViews>& detected, const fs::path& session_dir,
+                                     const BoardSpec& board, const Calibration& gt) {
+  const nlohmann::json poses = JsonValue::ParseFile(session_dir / "ground_truth" / "board_poses.json");
+  const std::vector<Eigen::Vector3d> corners = BoardCorners(board);
+  Rng rng(99);
+  std::vector<CameraViews> out = detected;
+  for (CameraViews& c : out) {
+    const Camera& camera = gt.Find(c.camera_id)->camera;
+    for (BoardObservation& o : c.observations) {
+      const auto& r = poses["poses"][o.view_index]["world_from_board"]["rotation_wxyz"];
+      const auto& t = poses["poses"][o.view_index]["world_from_board"]["translation_m"];
+      const Rigid3d world_from_board(Eigen::Quaterniond(r[0], r[1], r[2], r[3]), Eigen::Vector3d(t[0], t[1], t[2]));
+      for (size_t k = 0; k < o.size(); ++k) {
+        o.corners_px[k] = *camera.Project(world_from_board * corners[o.corner_ids[k]]) +
+                          Eigen::Vector2d(rng.Normal(0, 0.15), rng.Normal(0, 0.15));
+      }
+    }
+  }
+  return out;
+}
+
+void Synthetic(const fs::path& session_dir) {
+  const Session session = LoadSession(session_dir);
+  const Calibration gt = ReadCalibration(session_dir / "ground_truth" / "calibration.json");
+  RigCalibrationOptions options;
+  const std::vector<CameraViews> detected = DetectSessionBoards(session, 0, NullJob());
+  const RigCalibrationResult result = CalibrateRig(session.calibration.board, detected, options, NullJob());
+  const RigCalibrationResult oracle =
+      CalibrateRig(session.calibration.board, OracleViews(detected, session_dir, session.calibration.board, gt),
+                   options, NullJob());
+  std::printf("A. virtual speaker session %s: %d corners, %d outliers dropped, RMS %.4f px\n",
+              session_dir.string().c_str(), result.num_corners, result.num_outliers, result.rms_px);
+  const Errors base = Worst(result.initial, gt, true, "OpenCV");
+  const Errors ours = Worst(result.calibration, gt, true, "ours(BA)");
+  const Errors ideal = Worst(oracle.calibration, gt, false, "oracle");
+  std::printf("  %-28s %12s %10s %14s %8s %8s\n", "worst over cameras", "OpenCV init", "ours (BA)",
+              "BA, true+0.15", "target", "verdict");
+  const auto row = [](const char* what, double b, double o, double i, double target) {
+    std::printf("  %-28s %12.4f %10.4f %14.4f %8.2f %8s\n", what, b, o, i, target, Verdict(o, target));
+  };
+  row("focal length error [%]", base.focal_pct, ours.focal_pct, ideal.focal_pct, 0.3);
+  row("principal point error [px]", base.principal_px, ours.principal_px, ideal.principal_px, 1.5);
+  row("camera rotation error [deg]", base.rotation_deg, ours.rotation_deg, ideal.rotation_deg, 0.1);
+  row("camera centre error [mm]", base.centre_mm, ours.centre_mm, ideal.centre_mm, 1.0);
+  std::printf("  (BA, true+0.15: the same views with the true corners plus 0.15 px noise, RMS %.3f px)\n",
+              oracle.rms_px);
+}
+
+void Stereo(const fs::path& dir) {
+  BoardSpec board;
+  board.type = BoardSpec::Type::kChessboard;
+  board.squares_x = 10;  // 9 x 6 inner corners
+  board.squares_y = 7;
+  board.square_size_m = 0.025;
+  std::vector<CameraViews> cameras = {{"left", 640, 480, {}}, {"right", 640, 480, {}}};
+  std::vector<std::vector<cv::Point3f>> object;
+  std::vector<std::vector<cv::Point2f>> image[2];
+  const std::vector<Eigen::Vector3d> corners = BoardCorners(board);
+  int view = 0;
+  for (const int i : {1, 2, 3, 4, 5, 6, 7, 8, 9, 11, 12, 13, 14}) {  // there is no pair 10
+    char name[32];
+    BoardObservation obs[2];
+    bool ok = true;
+    for (int c = 0; c < 2; ++c) {
+      std::snprintf(name, sizeof(name), "%s%02d.jpg", c == 0 ? "left" : "right", i);
+      const cv::Mat img = cv::imread((dir / name).string(), cv::IMREAD_GRAYSCALE);
+      if (img.empty()) {
+        ok = false;
+        break;
+      }
+      obs[c] = DetectBoard(img, board);
+      obs[c].view = name;
+      obs[c].view_index = view;
+      ok = ok && obs[c].size() == corners.size();
+    }
+    if (!ok) continue;
+    std::vector<cv::Point3f> obj;
+    for (const Eigen::Vector3d& p : corners) obj.emplace_back(p.x(), p.y(), 0.0f);
+    object.push_back(obj);
+    for (int c = 0; c < 2; ++c) {
+      std::vector<cv::Point2f> img;
+      for (const Eigen::Vector2d& p : obs[c].corners_px) img.emplace_back(p.x(), p.y());
+      image[c].push_back(img);
+      cameras[c].observations.push_back(obs[c]);
+    }
+    ++view;
+  }
+  if (view < 3) {
+    std::printf("B. OpenCV stereo set: only %d pairs found in %s; skipped\n", view, dir.string().c_str());
+    return;
+  }
+  // OpenCV: each camera, then stereoCalibrate refining everything.
+  cv::Mat k[2], d[2];
+  for (int c = 0; c < 2; ++c) {
+    std::vector<cv::Mat> r, t;
+    cv::calibrateCamera(object, image[c], cv::Size(640, 480), k[c], d[c], r, t, cv::CALIB_FIX_K3);
+  }
+  cv::Mat R, T, E, F;
+  const double cv_rms = cv::stereoCalibrate(object, image[0], image[1], k[0], d[0], k[1], d[1], cv::Size(640, 480), R, T,
+                                            E, F, cv::CALIB_USE_INTRINSIC_GUESS | cv::CALIB_FIX_K3,
+                                            cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 300, 1e-12));
+  // Ours, on the same corners, keeping them all.
+  RigCalibrationOptions options;
+  options.outlier_px = 1e9;
+  const RigCalibrationResult ours = CalibrateRig(board, cameras, options, NullJob());
+  std::printf("B. OpenCV stereo set (%d pairs, %zu corners each): RMS  OpenCV stereoCalibrate %.5f px, ours %.5f px, "
+              "difference %.5f px (target <= 0.01): %s\n",
+              view, corners.size(), cv_rms, ours.rms_px, std::abs(ours.rms_px - cv_rms),
+              Verdict(std::abs(ours.rms_px - cv_rms), 0.01));
+  const char* names[] = {"fx", "fy", "cx", "cy"};
+  double worst = 0;
+  for (int c = 0; c < 2; ++c) {
+    const CameraIntrinsics& in = ours.calibration.cameras[c].camera.intrinsics;
+    const double theirs[4] = {k[c].at<double>(0, 0), k[c].at<double>(1, 1), k[c].at<double>(0, 2), k[c].at<double>(1, 2)};
+    const double mine[4] = {in.fx(), in.fy(), in.cx(), in.cy()};
+    for (int i = 0; i < 4; ++i) {
+      const double pct = 100.0 * std::abs(mine[i] / theirs[i] - 1);
+      worst = std::max(worst, pct);
+      std::printf("  %-5s %s  OpenCV %9.3f  ours %9.3f  (%.4f %%)\n", cameras[c].camera_id.c_str(), names[i],
+                  theirs[i], mine[i], pct);
+    }
+    std::printf("  %-5s k1 k2 p1 p2  OpenCV %.5f %.5f %.5f %.5f  ours %.5f %.5f %.5f %.5f\n",
+                cameras[c].camera_id.c_str(), d[c].at<double>(0), d[c].at<double>(1), d[c].at<double>(2),
+                d[c].at<double>(3), in.params[4], in.params[5], in.params[6], in.params[7]);
+  }
+  std::printf("  worst intrinsic difference %.4f %% (target <= 1 %%): %s\n", worst, Verdict(worst, 1.0));
+  const Rigid3d right_from_left = ours.calibration.cameras[1].camera.CameraFromWorld() *
+                                  ours.calibration.cameras[0].camera.world_from_camera;
+  std::printf("  baseline |T|: OpenCV %.2f mm, ours %.2f mm\n", 1000 * cv::norm(T), 1000 * right_from_left.translation.norm());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  fs::path session;
+  fs::path stereo = "/usr/share/doc/opencv-doc/examples/data";
+  for (int i = 1; i + 1 < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--session") session = argv[++i];
+    if (a == "--stereo-dir") stereo = argv[++i];
+  }
+  try {
+    if (session.empty()) {
+      session = fs::temp_directory_path() / "facework_calibration_eval";
+      fs::remove_all(session);
+      SessionSynthOptions options;
+      options.num_utterances = 1;
+      GenerateSession(session, options, NullJob());
+    }
+    Synthetic(session);
+    Stereo(stereo);
+  } catch (const Error& e) {
+    std::fprintf(stderr, "bench_calibration_eval: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,68 @@
+#include "capture/media_reader.h"
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "core/error.h"
+#include "core/strings.h"
+
+namespace facework {
+
+FrameReader::FrameReader(const Session& session, const MediaSource& source, const std::string& what,
+                         int expected_width, int expected_height)
+    : session_(session), source_(source), what_(what), width_(expected_width), height_(expected_height) {
+  if (source.kind == MediaSource::Kind::kImageSequence) {
+    num_frames_ = source.num_frames;
+    return;
+  }
+  const std::string path = session.Resolve(source.path).string();
+  video_ = std::make_unique<cv::VideoCapture>(path);
+  if (!video_->isOpened()) {
+    throw Error(StrCat(what, ": ", path, ": cannot open the video (corrupt, truncated or not a video OpenCV reads)"));
+  }
+  num_frames_ = static_cast<int64_t>(video_->get(cv::CAP_PROP_FRAME_COUNT));
+  if (num_frames_ <= 0) {
+    // The container does not say: count by reading, then reopen.
+    cv::Mat frame;
+    while (video_->read(frame)) ++num_frames_;
+    video_ = std::make_unique<cv::VideoCapture>(path);
+  }
+  if (num_frames_ <= 0) throw Error(StrCat(what, ": ", path, ": the video holds no frames"));
+}
+
+std::string FrameReader::FrameName(int64_t index) const {
+  if (source_.kind == MediaSource::Kind::kImageSequence) {
+    return std::filesystem::path(source_.ImagePath(index)).stem().string();
+  }
+  return StrCat("frame ", index);
+}
+
+void FrameReader::CheckSize(const cv::Mat& frame, const std::string& where) const {
+  if (width_ > 0 && (frame.cols != width_ || frame.rows != height_)) {
+    throw Error(StrCat(what_, ": ", where, ": expected ", width_, "x", height_, " pixels as session.json says, got ",
+                       frame.cols, "x", frame.rows));
+  }
+}
+
+cv::Mat FrameReader::Read(int64_t index) {
+  FACEWORK_CHECK_MSG(index >= 0 && index < num_frames_, "frame ", index, " of ", num_frames_);
+  cv::Mat frame;
+  if (source_.kind == MediaSource::Kind::kImageSequence) {
+    const std::string path = session_.Resolve(source_.ImagePath(index)).string();
+    frame = cv::imread(path, cv::IMREAD_COLOR);
+    if (frame.empty()) throw Error(StrCat(what_, ": ", path, ": cannot decode the image (corrupt or not an image)"));
+    CheckSize(frame, path);
+    return frame;
+  }
+  FACEWORK_CHECK_MSG(index >= next_, "video frames must be read in order");
+  while (next_ <= index) {
+    if (!video_->read(frame)) {
+      throw Error(StrCat(what_, ": ", session_.Resolve(source_.path).string(), ": cannot decode frame ", next_, " of ",
+                         num_frames_, " (truncated or corrupt video)"));
+    }
+    ++next_;
+  }
+  CheckSize(frame, StrCat(source_.path, " frame ", index));
+  return frame;
+}
+
+}  // namespace facework

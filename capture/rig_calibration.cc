@@ -1,0 +1,364 @@
+#include "capture/rig_calibration.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <queue>
+#include <set>
+
+#include <ceres/ceres.h>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+
+#include "capture/board.h"
+#include "capture/cost_functions/board_reprojection_error.h"
+#include "capture/media_reader.h"
+#include "core/error.h"
+#include "core/parallel.h"
+#include "core/strings.h"
+
+namespace facework {
+namespace {
+
+// A pose as Ceres parameter blocks: quaternion (x, y, z, w) and translation.
+struct PoseBlock {
+  double q[4] = {0, 0, 0, 1};
+  double t[3] = {0, 0, 0};
+  PoseBlock() = default;
+  explicit PoseBlock(const Rigid3d& pose) {
+    const Eigen::Quaterniond r = pose.rotation.normalized();
+    q[0] = r.x(), q[1] = r.y(), q[2] = r.z(), q[3] = r.w();
+    for (int i = 0; i < 3; ++i) t[i] = pose.translation[i];
+  }
+  Rigid3d ToRigid() const {
+    return Rigid3d(Eigen::Quaterniond(q[3], q[0], q[1], q[2]).normalized(), Eigen::Vector3d(t[0], t[1], t[2]));
+  }
+};
+
+Rigid3d FromRvecTvec(const cv::Mat& rvec, const cv::Mat& tvec) {
+  cv::Mat r;
+  cv::Rodrigues(rvec, r);
+  Eigen::Matrix3d rotation;
+  cv::cv2eigen(r, rotation);
+  Eigen::Vector3d t;
+  cv::cv2eigen(tvec, t);
+  return Rigid3d(Eigen::Quaterniond(rotation), t);
+}
+
+// Mean of rigid transforms: normalised sum of sign-aligned quaternions, mean translation.
+Rigid3d MeanPose(const std::vector<Rigid3d>& poses) {
+  FACEWORK_CHECK(!poses.empty());
+  Eigen::Vector4d q_sum = Eigen::Vector4d::Zero();
+  Eigen::Vector3d t_sum = Eigen::Vector3d::Zero();
+  const Eigen::Vector4d first = poses[0].rotation.coeffs();
+  for (const Rigid3d& p : poses) {
+    Eigen::Vector4d q = p.rotation.coeffs();
+    if (q.dot(first) < 0) q = -q;
+    q_sum += q;
+    t_sum += p.translation;
+  }
+  q_sum.normalize();
+  return Rigid3d(Eigen::Quaterniond(q_sum[3], q_sum[0], q_sum[1], q_sum[2]), t_sum / static_cast<double>(poses.size()));
+}
+
+struct CameraState {
+  CameraIntrinsics intrinsics;
+  std::map<int, Rigid3d> camera_from_board;  // per usable view index, from calibrateCamera
+  std::map<int, const BoardObservation*> views;
+  std::optional<Rigid3d> camera_from_world;
+};
+
+struct Residual {
+  int camera;
+  int view;
+  Eigen::Vector3d corner;
+  Eigen::Vector2d observed;
+};
+
+}  // namespace
+
+void RigCalibrationOptions::Check() const {
+  if (min_corners_per_view < 4) throw Error(StrCat("calibration: min corners per view must be >= 4, got ", min_corners_per_view));
+  if (min_views_per_camera < 1) throw Error(StrCat("calibration: min views per camera must be >= 1, got ", min_views_per_camera));
+  if (!(huber_px > 0) || !(outlier_px > 0)) throw Error("calibration: the Huber and outlier thresholds must be > 0");
+  if (max_iterations < 1) throw Error("calibration: max iterations must be >= 1");
+}
+
+RigCalibrationResult CalibrateRig(const BoardSpec& board, const std::vector<CameraViews>& cameras,
+                                  const RigCalibrationOptions& options, JobControl& job) {
+  options.Check();
+  if (cameras.empty()) throw Error("calibration: no camera to calibrate");
+  const std::vector<Eigen::Vector3d> corners = BoardCorners(board);
+  const int num_cameras = static_cast<int>(cameras.size());
+  int num_views = 0;
+  for (const CameraViews& c : cameras) {
+    for (const BoardObservation& o : c.observations) num_views = std::max(num_views, o.view_index + 1);
+  }
+  // 1. Each camera on its own: Zhang's method through OpenCV.
+  job.Begin("calibrating each camera", num_cameras);
+  std::vector<CameraState> state(num_cameras);
+  ParallelFor(0, num_cameras, options.threads, [&](int64_t c) {
+    const CameraViews& cam = cameras[c];
+    std::vector<std::vector<cv::Point3f>> object;
+    std::vector<std::vector<cv::Point2f>> image;
+    std::vector<const BoardObservation*> used;
+    for (const BoardObservation& o : cam.observations) {
+      if (static_cast<int>(o.size()) < options.min_corners_per_view) continue;
+      std::vector<cv::Point3f> obj;
+      std::vector<cv::Point2f> img;
+      for (size_t k = 0; k < o.size(); ++k) {
+        const Eigen::Vector3d& p = corners.at(o.corner_ids[k]);
+        obj.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()), 0.0f);
+        img.emplace_back(static_cast<float>(o.corners_px[k].x()), static_cast<float>(o.corners_px[k].y()));
+      }
+      object.push_back(obj);
+      image.push_back(img);
+      used.push_back(&o);
+    }
+    if (static_cast<int>(used.size()) < options.min_views_per_camera) {
+      throw Error(StrCat("calibration: camera ", Quote(cam.camera_id), ": the board was found with at least ",
+                         options.min_corners_per_view, " corners in ", used.size(), " view(s), at least ",
+                         options.min_views_per_camera, " needed"));
+    }
+    cv::Mat k, dist;
+    std::vector<cv::Mat> rvecs, tvecs;
+    const int flags = options.fix_k3 ? cv::CALIB_FIX_K3 : 0;
+    cv::calibrateCamera(object, image, cv::Size(cam.width, cam.height), k, dist, rvecs, tvecs, flags);
+    CameraState& s = state[c];
+    s.intrinsics = CameraIntrinsics(k.at<double>(0, 0), k.at<double>(1, 1), k.at<double>(0, 2), k.at<double>(1, 2),
+                                    dist.at<double>(0), dist.at<double>(1), dist.at<double>(2), dist.at<double>(3),
+                                    dist.total() > 4 ? dist.at<double>(4) : 0.0);
+    for (size_t v = 0; v < used.size(); ++v) {
+      s.camera_from_board[used[v]->view_index] = FromRvecTvec(rvecs[v], tvecs[v]);
+      s.views[used[v]->view_index] = used[v];
+    }
+    job.Advance();
+  });
+  // 2. Extrinsics: breadth-first from the camera with the most views.
+  int reference = 0;
+  for (int c = 1; c < num_cameras; ++c) {
+    if (state[c].views.size() > state[reference].views.size()) reference = c;
+  }
+  state[reference].camera_from_world = Rigid3d();
+  std::queue<int> frontier;
+  frontier.push(reference);
+  while (!frontier.empty()) {
+    frontier.pop();
+    for (int c = 0; c < num_cameras; ++c) {
+      if (state[c].camera_from_world) continue;
+      // camera_from_world = c_from_board * (known_from_board)^-1 * known_from_world
+      std::vector<Rigid3d> estimates;
+      for (int k = 0; k < num_cameras; ++k) {
+        if (!state[k].camera_from_world) continue;
+        for (const auto& [view, c_from_board] : state[c].camera_from_board) {
+          const auto it = state[k].camera_from_board.find(view);
+          if (it == state[k].camera_from_board.end()) continue;
+          estimates.push_back(c_from_board * it->second.Inverse() * *state[k].camera_from_world);
+        }
+      }
+      if (estimates.empty()) continue;
+      state[c].camera_from_world = MeanPose(estimates);
+      frontier.push(c);
+    }
+  }
+  std::vector<std::string> unconnected;
+  for (int c = 0; c < num_cameras; ++c) {
+    if (!state[c].camera_from_world) unconnected.push_back(cameras[c].camera_id);
+  }
+  if (!unconnected.empty()) {
+    throw Error(StrCat("calibration: camera(s) ", Join(unconnected, ", "), " share no board view with camera ",
+                       Quote(cameras[reference].camera_id), " or the cameras linked to it; film the board so that "
+                       "every camera sees it together with another"));
+  }
+  RigCalibrationResult result;
+  result.reference_camera = cameras[reference].camera_id;
+  for (int c = 0; c < num_cameras; ++c) {
+    Camera cam;
+    cam.id = cameras[c].camera_id;
+    cam.width = cameras[c].width;
+    cam.height = cameras[c].height;
+    cam.intrinsics = state[c].intrinsics;
+    cam.world_from_camera = state[c].camera_from_world->Inverse();
+    result.initial.cameras.push_back({cam, std::nullopt, {}});
+  }
+  // Board poses: from the first camera (reference first) that saw each view.
+  std::vector<std::optional<Rigid3d>> world_from_board(num_views);
+  std::vector<int> order = {reference};
+  for (int c = 0; c < num_cameras; ++c) {
+    if (c != reference) order.push_back(c);
+  }
+  for (int v = 0; v < num_views; ++v) {
+    for (const int c : order) {
+      const auto it = state[c].camera_from_board.find(v);
+      if (it == state[c].camera_from_board.end()) continue;
+      world_from_board[v] = state[c].camera_from_world->Inverse() * it->second;
+      break;
+    }
+  }
+  // 3. Bundle adjustment.
+  std::vector<Residual> residuals;
+  for (int c = 0; c < num_cameras; ++c) {
+    for (const auto& [view, obs] : state[c].views) {
+      for (size_t k = 0; k < obs->size(); ++k) {
+        residuals.push_back({c, view, corners.at(obs->corner_ids[k]), obs->corners_px[k]});
+      }
+    }
+  }
+  std::vector<std::array<double, CameraIntrinsics::kNumParams>> intrinsics(num_cameras);
+  std::vector<PoseBlock> camera_poses(num_cameras);
+  std::vector<PoseBlock> board_poses(num_views);
+  for (int c = 0; c < num_cameras; ++c) {
+    intrinsics[c] = state[c].intrinsics.params;
+    camera_poses[c] = PoseBlock(*state[c].camera_from_world);
+  }
+  for (int v = 0; v < num_views; ++v) {
+    if (world_from_board[v]) board_poses[v] = PoseBlock(*world_from_board[v]);
+  }
+  std::vector<bool> inlier(residuals.size(), true);
+  auto solve = [&](bool robust) {
+    ceres::Problem problem;
+    for (size_t i = 0; i < residuals.size(); ++i) {
+      if (!inlier[i]) continue;
+      const Residual& r = residuals[i];
+      problem.AddResidualBlock(BoardReprojectionError::Create(r.corner, r.observed),
+                               robust ? new ceres::HuberLoss(options.huber_px) : nullptr, intrinsics[r.camera].data(),
+                               camera_poses[r.camera].q, camera_poses[r.camera].t, board_poses[r.view].q,
+                               board_poses[r.view].t);
+    }
+    for (int c = 0; c < num_cameras; ++c) {
+      if (!problem.HasParameterBlock(intrinsics[c].data())) continue;
+      if (options.fix_k3) {
+        problem.SetManifold(intrinsics[c].data(), new ceres::SubsetManifold(CameraIntrinsics::kNumParams,
+                                                                            {CameraIntrinsics::kK3}));
+      }
+      problem.SetManifold(camera_poses[c].q, new ceres::EigenQuaternionManifold);
+      if (c == reference) {
+        problem.SetParameterBlockConstant(camera_poses[c].q);
+        problem.SetParameterBlockConstant(camera_poses[c].t);
+      }
+    }
+    for (int v = 0; v < num_views; ++v) {
+      if (problem.HasParameterBlock(board_poses[v].q)) problem.SetManifold(board_poses[v].q, new ceres::EigenQuaternionManifold);
+    }
+    ceres::Solver::Options solver;
+    solver.linear_solver_type = ceres::DENSE_SCHUR;
+    solver.max_num_iterations = options.max_iterations;
+    solver.num_threads = ResolveNumThreads(options.threads);
+    solver.function_tolerance = 1e-12;
+    solver.parameter_tolerance = 1e-12;
+    solver.gradient_tolerance = 1e-14;
+    ceres::Solver::Summary summary;
+    ceres::Solve(solver, &problem, &summary);
+    if (!summary.IsSolutionUsable()) {
+      throw Error(StrCat("calibration: the bundle adjustment failed: ", summary.message));
+    }
+  };
+  auto residual_norm = [&](size_t i) {
+    const Residual& r = residuals[i];
+    double e[2] = {0, 0};
+    if (!BoardReprojectionError(r.corner, r.observed)(intrinsics[r.camera].data(), camera_poses[r.camera].q,
+                                                      camera_poses[r.camera].t, board_poses[r.view].q,
+                                                      board_poses[r.view].t, e)) {
+      return std::numeric_limits<double>::infinity();  // behind the camera
+    }
+    return std::hypot(e[0], e[1]);
+  };
+  job.Begin("bundle adjustment", 2);
+  solve(true);
+  job.Advance();
+  double sum2 = 0;
+  for (size_t i = 0; i < residuals.size(); ++i) sum2 += std::pow(residual_norm(i), 2);
+  const double robust_rms = std::sqrt(sum2 / std::max<size_t>(1, residuals.size()));
+  const double threshold = std::max(options.outlier_px, 4.0 * robust_rms);
+  for (size_t i = 0; i < residuals.size(); ++i) {
+    inlier[i] = residual_norm(i) <= threshold;
+    result.num_outliers += !inlier[i];
+  }
+  solve(false);
+  job.Advance();
+  // 4. Quality figures.
+  std::vector<double> camera_sum(num_cameras, 0.0);
+  std::vector<int> camera_count(num_cameras, 0);
+  std::map<std::pair<int, int>, std::pair<double, int>> view_sums;
+  double total = 0;
+  for (size_t i = 0; i < residuals.size(); ++i) {
+    if (!inlier[i]) continue;
+    const double e2 = std::pow(residual_norm(i), 2);
+    camera_sum[residuals[i].camera] += e2;
+    camera_count[residuals[i].camera]++;
+    auto& vs = view_sums[{residuals[i].camera, residuals[i].view}];
+    vs.first += e2;
+    vs.second++;
+    total += e2;
+    ++result.num_corners;
+  }
+  result.rms_px = std::sqrt(total / std::max(1, result.num_corners));
+  for (int c = 0; c < num_cameras; ++c) {
+    Camera cam = result.initial.cameras[c].camera;
+    cam.intrinsics.params = intrinsics[c];
+    cam.world_from_camera = camera_poses[c].ToRigid().Inverse();
+    CameraCalibration cc{cam, std::sqrt(camera_sum[c] / std::max(1, camera_count[c])), {}};
+    for (const auto& [key, sums] : view_sums) {
+      if (key.first != c) continue;
+      cc.views.push_back({state[c].views.at(key.second)->view, std::sqrt(sums.first / sums.second)});
+    }
+    result.calibration.cameras.push_back(cc);
+  }
+  for (int v = 0; v < num_views; ++v) {
+    if (world_from_board[v]) world_from_board[v] = board_poses[v].ToRigid();
+  }
+  result.world_from_board = world_from_board;
+  return result;
+}
+
+RigCalibrationResult CalibrateSession(const Session& session, const RigCalibrationOptions& options, JobControl& job) {
+  return CalibrateRig(session.calibration.board, DetectSessionBoards(session, options.threads, job), options, job);
+}
+
+std::vector<CameraViews> DetectSessionBoards(const Session& session, int threads, JobControl& job) {
+  std::vector<std::string> missing;
+  for (const SessionCamera& c : session.cameras) {
+    bool found = false;
+    for (const auto& [id, source] : session.calibration.footage) found = found || id == c.id;
+    if (!found) missing.push_back(c.id);
+  }
+  if (!missing.empty()) {
+    throw Error(StrCat(session.directory.string(), "/session.json: /calibration/footage: no board footage for camera(s) ",
+                       Join(missing, ", ")));
+  }
+  // Read every image of every camera, then detect in parallel.
+  struct Item {
+    int camera;
+    int view;
+    std::string name;
+    cv::Mat image;
+  };
+  std::vector<Item> items;
+  std::vector<CameraViews> cameras;
+  for (const SessionCamera& c : session.cameras) {
+    const MediaSource* source = nullptr;
+    for (const auto& [id, s] : session.calibration.footage) {
+      if (id == c.id) source = &s;
+    }
+    FrameReader reader(session, *source, StrCat("camera ", c.id, " board footage"), c.width, c.height);
+    for (int64_t f = 0; f < reader.num_frames(); ++f) {
+      items.push_back({static_cast<int>(cameras.size()), static_cast<int>(f), reader.FrameName(f), reader.Read(f)});
+    }
+    cameras.push_back({c.id, c.width, c.height, {}});
+  }
+  std::vector<BoardObservation> found(items.size());
+  job.Begin("detecting the board", static_cast<int64_t>(items.size()));
+  ParallelFor(0, static_cast<int64_t>(items.size()), threads, [&](int64_t i) {
+    found[i] = DetectBoard(items[i].image, session.calibration.board);
+    found[i].view = items[i].name;
+    found[i].view_index = items[i].view;
+    job.Advance();
+  });
+  for (size_t i = 0; i < items.size(); ++i) {
+    if (found[i].size() > 0) cameras[items[i].camera].observations.push_back(found[i]);
+  }
+  return cameras;
+}
+
+}  // namespace facework

@@ -1,0 +1,71 @@
+#include "capture/media_reader.h"
+
+#include <filesystem>
+
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+
+namespace facework {
+namespace {
+namespace fs = std::filesystem;
+
+class MediaReaderTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    session_.directory = fs::temp_directory_path() / ("facework_media_" + std::to_string(::getpid()));
+    fs::create_directories(session_.directory / "frames");
+    for (int i = 0; i < 3; ++i) {
+      cv::imwrite((session_.directory / "frames" / (std::to_string(i) + ".png")).string(),
+                  cv::Mat(48, 64, CV_8UC3, cv::Scalar(i * 40, 0, 0)));
+    }
+  }
+  void TearDown() override { fs::remove_all(session_.directory); }
+  Session session_;
+};
+
+TEST_F(MediaReaderTest, ImageSequence) {
+  MediaSource source;
+  source.kind = MediaSource::Kind::kImageSequence;
+  source.path = "frames/%d.png";
+  source.num_frames = 3;
+  FrameReader reader(session_, source, "camera c", 64, 48);
+  EXPECT_EQ(reader.num_frames(), 3);
+  EXPECT_EQ(reader.Read(2).at<cv::Vec3b>(0, 0)[0], 80);
+  EXPECT_EQ(reader.FrameName(1), "1");
+  FrameReader wrong_size(session_, source, "camera c", 640, 480);
+  try {
+    wrong_size.Read(0);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("expected 640x480"), std::string::npos) << e.what();
+  }
+  WriteFileAtomically(session_.directory / "frames" / "1.png", "not a png");
+  try {
+    reader.Read(1);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("1.png: cannot decode"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(MediaReaderTest, CorruptVideo) {
+  WriteFileAtomically(session_.directory / "broken.avi", std::string(1000, 'x'));
+  MediaSource source;
+  source.kind = MediaSource::Kind::kVideo;
+  source.path = "broken.avi";
+  try {
+    FrameReader reader(session_, source, "camera c");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("camera c: "), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("broken.avi"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace facework

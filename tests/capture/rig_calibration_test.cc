@@ -1,0 +1,184 @@
+#include "capture/rig_calibration.h"
+
+#include <filesystem>
+
+#include <gtest/gtest.h>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "capture/board.h"
+#include "core/error.h"
+#include "core/random.h"
+#include "samples/board_footage.h"
+#include "samples/camera_rig.h"
+
+namespace facework {
+namespace {
+
+BoardSpec Charuco() {
+  BoardSpec b;
+  b.type = BoardSpec::Type::kCharuco;
+  b.squares_x = 7;
+  b.squares_y = 5;
+  b.square_size_m = 0.022;
+  b.marker_size_m = 0.016;
+  b.dictionary = "DICT_4X4_50";
+  return b;
+}
+
+// Observations of a board in true poses through true cameras, with noise.
+std::vector<CameraViews> Observe(const std::vector<Camera>& cameras, const std::vector<Rigid3d>& poses,
+                                 const BoardSpec& board, double noise_px, uint64_t seed) {
+  Rng rng(seed);
+  const std::vector<Eigen::Vector3d> corners = BoardCorners(board);
+  std::vector<CameraViews> out;
+  for (const Camera& camera : cameras) {
+    CameraViews views{camera.id, camera.width, camera.height, {}};
+    for (size_t v = 0; v < poses.size(); ++v) {
+      BoardObservation o;
+      o.view = "view" + std::to_string(v);
+      o.view_index = static_cast<int>(v);
+      for (size_t k = 0; k < corners.size(); ++k) {
+        const Eigen::Vector3d in_camera = camera.CameraFromWorld() * (poses[v] * corners[k]);
+        const std::optional<Eigen::Vector2d> px = camera.ProjectFromCamera(in_camera);
+        const Eigen::Vector3d normal = camera.CameraFromWorld().rotation * (poses[v].rotation * Eigen::Vector3d::UnitZ());
+        if (!px || !camera.InImage(*px, 3) || normal.dot(in_camera) <= 0) continue;
+        o.corner_ids.push_back(static_cast<int>(k));
+        o.corners_px.push_back(*px + Eigen::Vector2d(rng.Normal(0, noise_px), rng.Normal(0, noise_px)));
+      }
+      if (o.size() >= 6) views.observations.push_back(o);
+    }
+    out.push_back(views);
+  }
+  return out;
+}
+
+TEST(CalibrateRig, RecoversASyntheticRig) {
+  CameraRigOptions rig;
+  const std::vector<Camera> truth = MakeCameraRig(rig, 5);
+  const BoardSpec board = Charuco();
+  const std::vector<Rigid3d> poses = MakeBoardPoses(board, 40, 6);
+  std::vector<CameraViews> views = Observe(truth, poses, board, 0.1, 7);
+  // A few gross detection errors, which the robust pass must drop.
+  views[1].observations[2].corners_px[3] += Eigen::Vector2d(25, -10);
+  views[2].observations[5].corners_px[0] += Eigen::Vector2d(-15, 30);
+  const RigCalibrationResult r = CalibrateRig(board, views, RigCalibrationOptions{}, NullJob());
+  EXPECT_GE(r.num_outliers, 2);
+  EXPECT_LT(r.rms_px, 0.2);
+  EXPECT_NEAR(r.rms_px, 0.1 * std::sqrt(2.0), 0.04);
+  ASSERT_EQ(r.calibration.cameras.size(), truth.size());
+  const Camera* reference = nullptr;
+  for (const Camera& c : truth) {
+    if (c.id == r.reference_camera) reference = &c;
+  }
+  ASSERT_NE(reference, nullptr);
+  for (size_t c = 0; c < truth.size(); ++c) {
+    const Camera& e = r.calibration.cameras[c].camera;
+    const Camera& g = truth[c];
+    EXPECT_NEAR(e.intrinsics.fx() / g.intrinsics.fx(), 1.0, 0.005) << g.id;
+    EXPECT_NEAR(e.intrinsics.cx(), g.intrinsics.cx(), 6.0) << g.id;
+    EXPECT_NEAR(e.intrinsics.cy(), g.intrinsics.cy(), 6.0) << g.id;
+    EXPECT_NEAR(e.intrinsics.params[CameraIntrinsics::kK3], 0.0, 0.0);  // fixed
+    // World = the reference camera's frame: compare relative poses.
+    const Rigid3d est_rel = e.CameraFromWorld();
+    const Rigid3d true_rel = g.CameraFromWorld() * reference->world_from_camera;
+    EXPECT_LT(RotationErrorRad(est_rel, true_rel) * 180 / M_PI, 0.3) << g.id;
+    EXPECT_LT((est_rel.translation - true_rel.translation).norm(), 0.002) << g.id;
+    EXPECT_GT(r.calibration.cameras[c].views.size(), 10u);
+  }
+  // The bundle adjustment improves on the OpenCV start.
+  double before = 0, after = 0;
+  for (size_t c = 0; c < truth.size(); ++c) {
+    before += std::abs(r.initial.cameras[c].camera.intrinsics.fx() - truth[c].intrinsics.fx());
+    after += std::abs(r.calibration.cameras[c].camera.intrinsics.fx() - truth[c].intrinsics.fx());
+  }
+  EXPECT_LT(after, before);
+}
+
+TEST(CalibrateRig, InvalidInput) {
+  const BoardSpec board = Charuco();
+  const std::vector<Camera> truth = MakeCameraRig(CameraRigOptions{}, 5);
+  const std::vector<Rigid3d> poses = MakeBoardPoses(board, 12, 6);
+  std::vector<CameraViews> views = Observe(truth, poses, board, 0.1, 7);
+  // A camera that shares no view with the others.
+  std::vector<CameraViews> apart = views;
+  for (BoardObservation& o : apart[3].observations) o.view_index += 100;
+  try {
+    CalibrateRig(board, apart, RigCalibrationOptions{}, NullJob());
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("cam3"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("share no board view"), std::string::npos) << e.what();
+  }
+  // A camera that saw the board twice.
+  std::vector<CameraViews> few = views;
+  few[2].observations.resize(2);
+  try {
+    CalibrateRig(board, few, RigCalibrationOptions{}, NullJob());
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("\"cam2\""), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(CalibrateRig(board, {}, RigCalibrationOptions{}, NullJob()), Error);
+}
+
+// Real images: OpenCV's own stereo set, against cv::stereoCalibrate with the
+// same model on the same corners.
+TEST(CalibrateRig, MatchesOpenCvOnItsStereoImages) {
+  const std::filesystem::path dir = "/usr/share/doc/opencv-doc/examples/data";
+  if (!std::filesystem::exists(dir / "left01.jpg")) GTEST_SKIP() << "Debian's opencv-doc is not installed";
+  BoardSpec board;
+  board.type = BoardSpec::Type::kChessboard;
+  board.squares_x = 10;
+  board.squares_y = 7;
+  board.square_size_m = 0.025;
+  const std::vector<Eigen::Vector3d> corners = BoardCorners(board);
+  std::vector<CameraViews> cameras = {{"left", 640, 480, {}}, {"right", 640, 480, {}}};
+  std::vector<std::vector<cv::Point3f>> object;
+  std::vector<std::vector<cv::Point2f>> image[2];
+  int view = 0;
+  for (const int i : {1, 2, 3, 4, 5, 6, 7, 8, 9, 11, 12, 13, 14}) {
+    BoardObservation obs[2];
+    for (int c = 0; c < 2; ++c) {
+      char name[32];
+      std::snprintf(name, sizeof(name), "%s%02d.jpg", c == 0 ? "left" : "right", i);
+      obs[c] = DetectBoard(cv::imread((dir / name).string()), board);
+      obs[c].view_index = view;
+    }
+    if (obs[0].size() != corners.size() || obs[1].size() != corners.size()) continue;
+    std::vector<cv::Point3f> obj;
+    for (const Eigen::Vector3d& p : corners) obj.emplace_back(p.x(), p.y(), 0.0f);
+    object.push_back(obj);
+    for (int c = 0; c < 2; ++c) {
+      std::vector<cv::Point2f> img;
+      for (const Eigen::Vector2d& p : obs[c].corners_px) img.emplace_back(p.x(), p.y());
+      image[c].push_back(img);
+      cameras[c].observations.push_back(obs[c]);
+    }
+    ++view;
+  }
+  ASSERT_GE(view, 10);
+  cv::Mat k[2], d[2];
+  for (int c = 0; c < 2; ++c) {
+    std::vector<cv::Mat> r, t;
+    cv::calibrateCamera(object, image[c], cv::Size(640, 480), k[c], d[c], r, t, cv::CALIB_FIX_K3);
+  }
+  cv::Mat R, T, E, F;
+  const double cv_rms = cv::stereoCalibrate(object, image[0], image[1], k[0], d[0], k[1], d[1], cv::Size(640, 480), R,
+                                            T, E, F, cv::CALIB_USE_INTRINSIC_GUESS | cv::CALIB_FIX_K3,
+                                            cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 300, 1e-12));
+  RigCalibrationOptions options;
+  options.outlier_px = 1e9;  // the same corners as OpenCV
+  const RigCalibrationResult ours = CalibrateRig(board, cameras, options, NullJob());
+  EXPECT_NEAR(ours.rms_px, cv_rms, 0.01);
+  for (int c = 0; c < 2; ++c) {
+    const CameraIntrinsics& in = ours.calibration.cameras[c].camera.intrinsics;
+    EXPECT_NEAR(in.fx() / k[c].at<double>(0, 0), 1.0, 0.01);
+    EXPECT_NEAR(in.fy() / k[c].at<double>(1, 1), 1.0, 0.01);
+    EXPECT_NEAR(in.cx() / k[c].at<double>(0, 2), 1.0, 0.01);
+    EXPECT_NEAR(in.cy() / k[c].at<double>(1, 2), 1.0, 0.01);
+  }
+}
+
+}  // namespace
+}  // namespace facework
