@@ -21,6 +21,7 @@
 
 #include "capture/board.h"
 #include "capture/calibration_io.h"
+#include "capture/opencv_stereo_reference.h"
 #include "capture/rig_calibration.h"
 #include "core/error.h"
 #include "core/json_reader.h"
@@ -136,93 +137,43 @@ void Synthetic(const fs::path& session_dir) {
 }
 
 void Stereo(const fs::path& dir) {
-  BoardSpec board;
-  board.type = BoardSpec::Type::kChessboard;
-  board.squares_x = 10;  // 9 x 6 inner corners
-  board.squares_y = 7;
-  board.square_size_m = 0.025;
-  std::vector<CameraViews> cameras = {{"left", 640, 480, {}}, {"right", 640, 480, {}}};
-  std::vector<std::vector<cv::Point3f>> object;
-  std::vector<std::vector<cv::Point2f>> image[2];
-  const std::vector<Eigen::Vector3d> corners = BoardCorners(board);
-  int view = 0;
-  for (const int i : {1, 2, 3, 4, 5, 6, 7, 8, 9, 11, 12, 13, 14}) {  // there is no pair 10
-    char name[32];
-    BoardObservation obs[2];
-    bool ok = true;
-    for (int c = 0; c < 2; ++c) {
-      std::snprintf(name, sizeof(name), "%s%02d.jpg", c == 0 ? "left" : "right", i);
-      const cv::Mat img = cv::imread((dir / name).string(), cv::IMREAD_GRAYSCALE);
-      if (img.empty()) {
-        ok = false;
-        break;
-      }
-      obs[c] = DetectBoard(img, board);
-      obs[c].view = name;
-      obs[c].view_index = view;
-      ok = ok && obs[c].size() == corners.size();
-    }
-    if (!ok) continue;
-    std::vector<cv::Point3f> obj;
-    for (const Eigen::Vector3d& p : corners) obj.emplace_back(p.x(), p.y(), 0.0f);
-    object.push_back(obj);
-    for (int c = 0; c < 2; ++c) {
-      std::vector<cv::Point2f> img;
-      for (const Eigen::Vector2d& p : obs[c].corners_px) img.emplace_back(p.x(), p.y());
-      image[c].push_back(img);
-      cameras[c].observations.push_back(obs[c]);
-    }
-    ++view;
-  }
-  if (view < 3) {
-    std::printf("B. OpenCV stereo set: only %d pairs found in %s; skipped\n", view, dir.string().c_str());
+  const std::optional<std::vector<CameraViews>> views = LoadOpenCvStereoViews(dir);
+  if (!views || (*views)[0].observations.size() < 3) {
+    std::printf("B. OpenCV stereo set: not found in %s (install opencv-doc); skipped\n", dir.string().c_str());
     return;
   }
-  // OpenCV: each camera, then stereoCalibrate refining everything.
-  cv::Mat k[2], d[2];
-  for (int c = 0; c < 2; ++c) {
-    std::vector<cv::Mat> r, t;
-    cv::calibrateCamera(object, image[c], cv::Size(640, 480), k[c], d[c], r, t, cv::CALIB_FIX_K3);
-  }
-  cv::Mat R, T, E, F;
-  const double cv_rms = cv::stereoCalibrate(object, image[0], image[1], k[0], d[0], k[1], d[1], cv::Size(640, 480), R, T,
-                                            E, F, cv::CALIB_USE_INTRINSIC_GUESS | cv::CALIB_FIX_K3,
-                                            cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 300, 1e-12));
-  // Ours, on the same corners, keeping them all.
+  const BoardSpec board = OpenCvStereoBoard();
+  const OpenCvStereoResult opencv = StereoCalibrateWithOpenCv(board, *views);
   RigCalibrationOptions options;
-  options.outlier_px = 1e9;
-  const RigCalibrationResult ours = CalibrateRig(board, cameras, options, NullJob());
-  std::printf("B. OpenCV stereo set (%d pairs, %zu corners each): RMS  OpenCV stereoCalibrate %.5f px, ours %.5f px, "
+  options.outlier_px = 1e9;  // ours on the same corners, keeping them all
+  const RigCalibrationResult ours = CalibrateRig(board, *views, options, NullJob());
+  std::printf("B. OpenCV stereo set (%zu pairs, %zu corners each): RMS  OpenCV stereoCalibrate %.5f px, ours %.5f px, "
               "difference %.5f px (target <= 0.01): %s\n",
-              view, corners.size(), cv_rms, ours.rms_px, std::abs(ours.rms_px - cv_rms),
-              Verdict(std::abs(ours.rms_px - cv_rms), 0.01));
-  const char* names[] = {"fx", "fy", "cx", "cy"};
+              (*views)[0].observations.size(), (*views)[0].observations[0].size(), opencv.rms_px, ours.rms_px,
+              std::abs(ours.rms_px - opencv.rms_px), Verdict(std::abs(ours.rms_px - opencv.rms_px), 0.01));
+  const char* names[] = {"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2"};
   double worst = 0;
   for (int c = 0; c < 2; ++c) {
-    const CameraIntrinsics& in = ours.calibration.cameras[c].camera.intrinsics;
-    const double theirs[4] = {k[c].at<double>(0, 0), k[c].at<double>(1, 1), k[c].at<double>(0, 2), k[c].at<double>(1, 2)};
-    const double mine[4] = {in.fx(), in.fy(), in.cx(), in.cy()};
-    for (int i = 0; i < 4; ++i) {
-      const double pct = 100.0 * std::abs(mine[i] / theirs[i] - 1);
-      worst = std::max(worst, pct);
-      std::printf("  %-5s %s  OpenCV %9.3f  ours %9.3f  (%.4f %%)\n", cameras[c].camera_id.c_str(), names[i],
-                  theirs[i], mine[i], pct);
+    const CameraIntrinsics& mine = ours.calibration.cameras[c].camera.intrinsics;
+    const CameraIntrinsics& theirs = opencv.calibration.cameras[c].camera.intrinsics;
+    for (int i = 0; i < 8; ++i) {
+      const double pct = 100.0 * std::abs(mine.params[i] / theirs.params[i] - 1);
+      if (i < 4) worst = std::max(worst, pct);
+      std::printf("  %-5s %s  OpenCV %10.5f  ours %10.5f  (%.4f %%)\n", (*views)[c].camera_id.c_str(), names[i],
+                  theirs.params[i], mine.params[i], pct);
     }
-    std::printf("  %-5s k1 k2 p1 p2  OpenCV %.5f %.5f %.5f %.5f  ours %.5f %.5f %.5f %.5f\n",
-                cameras[c].camera_id.c_str(), d[c].at<double>(0), d[c].at<double>(1), d[c].at<double>(2),
-                d[c].at<double>(3), in.params[4], in.params[5], in.params[6], in.params[7]);
   }
-  std::printf("  worst intrinsic difference %.4f %% (target <= 1 %%): %s\n", worst, Verdict(worst, 1.0));
-  const Rigid3d right_from_left = ours.calibration.cameras[1].camera.CameraFromWorld() *
-                                  ours.calibration.cameras[0].camera.world_from_camera;
-  std::printf("  baseline |T|: OpenCV %.2f mm, ours %.2f mm\n", 1000 * cv::norm(T), 1000 * right_from_left.translation.norm());
+  std::printf("  worst intrinsic (fx fy cx cy) difference %.4f %% (target <= 1 %%): %s\n", worst, Verdict(worst, 1.0));
+  std::printf("  baseline: OpenCV %.3f mm, ours %.3f mm\n",
+              1000 * opencv.calibration.cameras[1].camera.Centre().norm(),
+              1000 * ours.calibration.cameras[1].camera.Centre().norm());
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
   fs::path session;
-  fs::path stereo = "/usr/share/doc/opencv-doc/examples/data";
+  fs::path stereo = OpenCvStereoDir();
   for (int i = 1; i + 1 < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--session") session = argv[++i];

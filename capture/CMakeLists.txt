@@ -4,6 +4,7 @@ facework_add_library(capture
     board_detector.cc
     calibration_io.cc
     media_reader.cc
+    opencv_stereo_reference.cc
     rig_calibration.cc
     session.cc
   PUBLIC_DEPS

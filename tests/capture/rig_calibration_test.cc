@@ -7,6 +7,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "capture/board.h"
+#include "capture/opencv_stereo_reference.h"
 #include "core/error.h"
 #include "core/random.h"
 #include "samples/board_footage.h"
@@ -125,59 +126,24 @@ TEST(CalibrateRig, InvalidInput) {
 // Real images: OpenCV's own stereo set, against cv::stereoCalibrate with the
 // same model on the same corners.
 TEST(CalibrateRig, MatchesOpenCvOnItsStereoImages) {
-  const std::filesystem::path dir = "/usr/share/doc/opencv-doc/examples/data";
-  if (!std::filesystem::exists(dir / "left01.jpg")) GTEST_SKIP() << "Debian's opencv-doc is not installed";
-  BoardSpec board;
-  board.type = BoardSpec::Type::kChessboard;
-  board.squares_x = 10;
-  board.squares_y = 7;
-  board.square_size_m = 0.025;
-  const std::vector<Eigen::Vector3d> corners = BoardCorners(board);
-  std::vector<CameraViews> cameras = {{"left", 640, 480, {}}, {"right", 640, 480, {}}};
-  std::vector<std::vector<cv::Point3f>> object;
-  std::vector<std::vector<cv::Point2f>> image[2];
-  int view = 0;
-  for (const int i : {1, 2, 3, 4, 5, 6, 7, 8, 9, 11, 12, 13, 14}) {
-    BoardObservation obs[2];
-    for (int c = 0; c < 2; ++c) {
-      char name[32];
-      std::snprintf(name, sizeof(name), "%s%02d.jpg", c == 0 ? "left" : "right", i);
-      obs[c] = DetectBoard(cv::imread((dir / name).string()), board);
-      obs[c].view_index = view;
-    }
-    if (obs[0].size() != corners.size() || obs[1].size() != corners.size()) continue;
-    std::vector<cv::Point3f> obj;
-    for (const Eigen::Vector3d& p : corners) obj.emplace_back(p.x(), p.y(), 0.0f);
-    object.push_back(obj);
-    for (int c = 0; c < 2; ++c) {
-      std::vector<cv::Point2f> img;
-      for (const Eigen::Vector2d& p : obs[c].corners_px) img.emplace_back(p.x(), p.y());
-      image[c].push_back(img);
-      cameras[c].observations.push_back(obs[c]);
-    }
-    ++view;
-  }
-  ASSERT_GE(view, 10);
-  cv::Mat k[2], d[2];
-  for (int c = 0; c < 2; ++c) {
-    std::vector<cv::Mat> r, t;
-    cv::calibrateCamera(object, image[c], cv::Size(640, 480), k[c], d[c], r, t, cv::CALIB_FIX_K3);
-  }
-  cv::Mat R, T, E, F;
-  const double cv_rms = cv::stereoCalibrate(object, image[0], image[1], k[0], d[0], k[1], d[1], cv::Size(640, 480), R,
-                                            T, E, F, cv::CALIB_USE_INTRINSIC_GUESS | cv::CALIB_FIX_K3,
-                                            cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 300, 1e-12));
+  const std::optional<std::vector<CameraViews>> views = LoadOpenCvStereoViews(OpenCvStereoDir());
+  if (!views) GTEST_SKIP() << "Debian's opencv-doc is not installed (" << OpenCvStereoDir() << ")";
+  ASSERT_GE((*views)[0].observations.size(), 10u);
+  const OpenCvStereoResult opencv = StereoCalibrateWithOpenCv(OpenCvStereoBoard(), *views);
   RigCalibrationOptions options;
   options.outlier_px = 1e9;  // the same corners as OpenCV
-  const RigCalibrationResult ours = CalibrateRig(board, cameras, options, NullJob());
-  EXPECT_NEAR(ours.rms_px, cv_rms, 0.01);
+  const RigCalibrationResult ours = CalibrateRig(OpenCvStereoBoard(), *views, options, NullJob());
+  EXPECT_NEAR(ours.rms_px, opencv.rms_px, 0.01);
+  EXPECT_EQ(ours.reference_camera, "left");
   for (int c = 0; c < 2; ++c) {
-    const CameraIntrinsics& in = ours.calibration.cameras[c].camera.intrinsics;
-    EXPECT_NEAR(in.fx() / k[c].at<double>(0, 0), 1.0, 0.01);
-    EXPECT_NEAR(in.fy() / k[c].at<double>(1, 1), 1.0, 0.01);
-    EXPECT_NEAR(in.cx() / k[c].at<double>(0, 2), 1.0, 0.01);
-    EXPECT_NEAR(in.cy() / k[c].at<double>(1, 2), 1.0, 0.01);
+    const CameraIntrinsics& mine = ours.calibration.cameras[c].camera.intrinsics;
+    const CameraIntrinsics& theirs = opencv.calibration.cameras[c].camera.intrinsics;
+    for (int i = 0; i < 4; ++i) EXPECT_NEAR(mine.params[i] / theirs.params[i], 1.0, 0.01) << c << " " << i;
   }
+  const Rigid3d& a = ours.calibration.cameras[1].camera.world_from_camera;
+  const Rigid3d& b = opencv.calibration.cameras[1].camera.world_from_camera;
+  EXPECT_LT((a.translation - b.translation).norm(), 0.001);
+  EXPECT_LT(RotationErrorRad(a, b), 1e-3);
 }
 
 }  // namespace
