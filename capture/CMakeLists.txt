@@ -1,6 +1,7 @@
 facework_add_library(capture
   SOURCES
     board.cc
+    bead_detector.cc
     board_detector.cc
     calibration_io.cc
     media_reader.cc

@@ -124,7 +124,15 @@ RigCalibrationResult CalibrateRig(const BoardSpec& board, const std::vector<Came
     cv::Mat k, dist;
     std::vector<cv::Mat> rvecs, tvecs;
     const int flags = options.fix_k3 ? cv::CALIB_FIX_K3 : 0;
-    cv::calibrateCamera(object, image, cv::Size(cam.width, cam.height), k, dist, rvecs, tvecs, flags);
+    try {
+      cv::calibrateCamera(object, image, cv::Size(cam.width, cam.height), k, dist, rvecs, tvecs, flags);
+    } catch (const cv::Exception& e) {
+      throw Error(StrCat("calibration: camera ", Quote(cam.camera_id), ": OpenCV could not calibrate it from ",
+                         used.size(), " views (degenerate board views?): ", Trim(e.err)));
+    }
+    if (!cv::checkRange(k) || !cv::checkRange(dist)) {
+      throw Error(StrCat("calibration: camera ", Quote(cam.camera_id), ": OpenCV's calibration is not finite"));
+    }
     CameraState& s = state[c];
     s.intrinsics = CameraIntrinsics(k.at<double>(0, 0), k.at<double>(1, 1), k.at<double>(0, 2), k.at<double>(1, 2),
                                     dist.at<double>(0), dist.at<double>(1), dist.at<double>(2), dist.at<double>(3),
@@ -244,7 +252,9 @@ RigCalibrationResult CalibrateRig(const BoardSpec& board, const std::vector<Came
     ceres::Solver::Options solver;
     solver.linear_solver_type = ceres::DENSE_SCHUR;
     solver.max_num_iterations = options.max_iterations;
-    solver.num_threads = ResolveNumThreads(options.threads);
+    // One thread: Ceres's threaded Schur elimination sums in scheduling
+    // order, and results must not depend on the thread count.
+    solver.num_threads = 1;
     solver.function_tolerance = 1e-12;
     solver.parameter_tolerance = 1e-12;
     solver.gradient_tolerance = 1e-14;
@@ -267,10 +277,16 @@ RigCalibrationResult CalibrateRig(const BoardSpec& board, const std::vector<Came
   job.Begin("bundle adjustment", 2);
   solve(true);
   job.Advance();
-  double sum2 = 0;
-  for (size_t i = 0; i < residuals.size(); ++i) sum2 += std::pow(residual_norm(i), 2);
-  const double robust_rms = std::sqrt(sum2 / std::max<size_t>(1, residuals.size()));
-  const double threshold = std::max(options.outlier_px, 4.0 * robust_rms);
+  // The scale of the inliers: 1.4826 x the median residual norm (a robust
+  // sd), so that a few gross errors cannot raise the threshold.
+  std::vector<double> norms;
+  for (size_t i = 0; i < residuals.size(); ++i) {
+    const double e = residual_norm(i);
+    if (std::isfinite(e)) norms.push_back(e);
+  }
+  std::nth_element(norms.begin(), norms.begin() + static_cast<long>(norms.size() / 2), norms.end());
+  const double robust_scale = norms.empty() ? 0.0 : 1.4826 * norms[norms.size() / 2];
+  const double threshold = std::max(options.outlier_px, 4.0 * robust_scale);
   for (size_t i = 0; i < residuals.size(); ++i) {
     inlier[i] = residual_norm(i) <= threshold;
     result.num_outliers += !inlier[i];

@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "capture/board.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/json_reader.h"
@@ -140,9 +141,10 @@ BoardSpec ParseBoard(const JsonValue& b) {
     }
     const JsonValue dict = b.Member("dictionary");
     board.dictionary = dict.String();
-    if (board.dictionary.rfind("DICT_", 0) != 0) {
-      dict.Fail(StrCat("expected an OpenCV ArUco dictionary name such as \"DICT_4X4_50\", ",
-                       dict.Got()));
+    try {
+      CreateCharucoBoard(board);  // the dictionary exists and has enough markers
+    } catch (const Error& e) {
+      dict.Fail(e.what());
     }
   }
   return board;

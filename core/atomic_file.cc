@@ -17,11 +17,12 @@ namespace {
 
 std::atomic<uint64_t> temp_counter{0};
 
-void FsyncPath(const fs::path& path) {
+// Flushes a file to disk; false if the system reports an error.
+bool FsyncPath(const fs::path& path) {
   const int fd = ::open(path.c_str(), O_RDONLY);
-  if (fd < 0) return;
-  ::fsync(fd);
-  ::close(fd);
+  if (fd < 0) return false;
+  const bool ok = ::fsync(fd) == 0;
+  return ::close(fd) == 0 && ok;
 }
 
 }  // namespace
@@ -50,7 +51,9 @@ void AtomicFile::Commit() {
   if (!fs::exists(temp_path_)) {
     throw Error(StrCat(target_.string(), ": nothing was written"));
   }
-  FsyncPath(temp_path_);
+  if (!FsyncPath(temp_path_)) {
+    throw Error(StrCat(target_.string(), ": cannot flush the file to disk: ", std::strerror(errno)));
+  }
   std::error_code ec;
   fs::rename(temp_path_, target_, ec);
   if (ec) {
@@ -71,6 +74,12 @@ void WriteFileAtomically(const fs::path& path, std::string_view contents) {
     if (!out) throw Error(StrCat(path.string(), ": write failed (disk full?)"));
   }
   file.Commit();
+}
+
+void CreateFolders(const fs::path& folder) {
+  std::error_code ec;
+  fs::create_directories(folder, ec);
+  if (ec) throw Error(StrCat(folder.string(), ": cannot create folder: ", ec.message()));
 }
 
 std::string ReadFile(const fs::path& path) {

@@ -38,6 +38,10 @@ class AtomicFile {
 // folder if needed. Throws facework::Error naming the path on failure.
 void WriteFileAtomically(const std::filesystem::path& path, std::string_view contents);
 
+// Creates a folder and its parents if missing; facework::Error naming it if
+// it cannot.
+void CreateFolders(const std::filesystem::path& folder);
+
 // Reads a whole file. Throws facework::Error naming the path if it cannot.
 std::string ReadFile(const std::filesystem::path& path);
 

@@ -110,8 +110,13 @@ Trajectory ReadTrajectoryCsv(const fs::path& path) {
     throw Error(StrCat(path.string(), ":1: expected the header comment \"", kCsvComment,
                        " rate_hz=.. offset_s=..\""));
   }
-  const TimeBase tb(ParseHeaderField(line, "rate_hz", path),
-                    ParseHeaderField(line, "offset_s", path));
+  TimeBase tb;
+  try {
+    tb = TimeBase(ParseHeaderField(line, "rate_hz", path), ParseHeaderField(line, "offset_s", path));
+  } catch (const Error& e) {
+    if (std::string(e.what()).rfind(path.string(), 0) == 0) throw;
+    throw Error(StrCat(path.string(), ":1: ", e.what()));
+  }
   if (!std::getline(in, line)) throw Error(StrCat(path.string(), ":2: expected the column names"));
   if (!line.empty() && line.back() == '\r') line.pop_back();
   std::vector<std::string> columns = Split(line, ',');
@@ -120,6 +125,7 @@ Trajectory ReadTrajectoryCsv(const fs::path& path) {
   }
   columns.erase(columns.begin());
   std::vector<std::vector<std::string>> rows;
+  std::vector<int> row_lines;
   int line_number = 2;
   while (std::getline(in, line)) {
     ++line_number;
@@ -131,10 +137,16 @@ Trajectory ReadTrajectoryCsv(const fs::path& path) {
                          " fields, got ", fields.size()));
     }
     rows.push_back(std::move(fields));
+    row_lines.push_back(line_number);
   }
-  Trajectory trajectory(tb, columns, static_cast<int64_t>(rows.size()));
+  Trajectory trajectory;
+  try {
+    trajectory = Trajectory(tb, columns, static_cast<int64_t>(rows.size()));
+  } catch (const Error& e) {
+    throw Error(StrCat(path.string(), ":2: ", e.what()));
+  }
   for (size_t t = 0; t < rows.size(); ++t) {
-    const int row_line = static_cast<int>(t) + 3;
+    const int row_line = row_lines[t];
     for (size_t c = 0; c < columns.size(); ++c) {
       std::string_view cell = Trim(rows[t][c + 1]);
       if (cell.empty()) continue;
@@ -225,7 +237,12 @@ Trajectory ReadTrajectoryBinary(const fs::path& path) {
   } catch (const Error& e) {
     throw Error(StrCat(path.string(), ": ", e.what()));
   }
-  Trajectory trajectory(tb, names, static_cast<int64_t>(frames));
+  Trajectory trajectory;
+  try {
+    trajectory = Trajectory(tb, names, static_cast<int64_t>(frames));
+  } catch (const Error& e) {
+    throw Error(StrCat(path.string(), ": ", e.what()));
+  }
   const char* values = reader.Take(n * value_bytes, "the values");
   const auto* flags = reinterpret_cast<const uint8_t*>(reader.Take(n, "the flags"));
   for (uint64_t i = 0; i < n; ++i) {

@@ -186,10 +186,12 @@ std::vector<float> ReadWav(const std::filesystem::path& path, int* rate) {
     const uint32_t size = u32(at + 4);
     if (at + 8 + size > data.size()) throw Error(StrCat(path.string(), ": chunk \"", id, "\" at byte ", at, " runs past the end"));
     if (id == "fmt ") {
+      if (size < 16) throw Error(StrCat(path.string(), ": byte ", at, ": \"fmt \" chunk of ", size, " bytes, expected 16"));
       if (u16(at + 8) != 1) throw Error(StrCat(path.string(), ": expected PCM audio (format 1)"));
       channels = u16(at + 10);
       *rate = static_cast<int>(u32(at + 12));
       bits = u16(at + 22);
+      if (*rate <= 0) throw Error(StrCat(path.string(), ": byte ", at + 12, ": sample rate must be > 0"));
     } else if (id == "data") {
       if (channels != 1 || bits != 16) {
         throw Error(StrCat(path.string(), ": expected mono 16-bit PCM, got ", channels, " channels of ", bits, " bits"));

@@ -40,14 +40,16 @@ CorpusSummary GenerateCorpus(const fs::path& out, const CorpusOptions& options, 
   // Configuration first, so that a bad file creates nothing.
   const SpeakerModel speaker_model = SpeakerModel::FromFileOrDefault(options.utterance.speaker_file);
   const LagModel lag_model = LagModel::FromFileOrDefault(options.utterance.phasing_file);
+  CheckGeneratorPhones(speaker_model, options.utterance.speaker_file.empty() ? "french_speaker.json"
+                                                                             : options.utterance.speaker_file);
   const uint64_t seed = options.seed;
   const fs::path truth = out / "ground_truth";
   for (const char* dir : {"labels", "params", "ground_truth/params", "ground_truth/head_pose", "ground_truth/gestural"}) {
-    fs::create_directories(out / dir);
+    CreateFolders(out / dir);
   }
   if (options.write_beads) {
-    fs::create_directories(truth / "beads_world");
-    fs::create_directories(truth / "beads_head");
+    CreateFolders(truth / "beads_world");
+    CreateFolders(truth / "beads_head");
   }
   const VirtualSpeaker speaker(options.beads);
   const int n = options.num_utterances;

@@ -173,6 +173,8 @@ std::optional<SpokenUtterance> SpeakFrench(const std::vector<std::string>& phone
     return std::nullopt;
   }
   if (pid == 0) {
+    // The child must never return into the caller's code.
+    try {
     ::close(fds[0]);
     std::string message;
     const std::optional<SpokenUtterance> spoken = SpeakHere(phones, silence_durations_s, words_per_minute);
@@ -191,6 +193,9 @@ std::optional<SpokenUtterance> SpeakFrench(const std::vector<std::string>& phone
       written += static_cast<size_t>(n);
     }
     ::close(fds[1]);
+    } catch (...) {
+      ::_exit(1);
+    }
     ::_exit(0);
   }
   ::close(fds[1]);

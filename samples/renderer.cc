@@ -379,8 +379,9 @@ void FaceRenderer::Render(const FaceScene& scene, uint64_t noise_seed, cv::Mat* 
     if (!ok || u1 < -50 || v1 < -50 || u0 > w + 50 || v0 > h + 50) continue;
     const cv::Vec3f albedo(scene.bead_albedo[b][0], scene.bead_albedo[b][1], scene.bead_albedo[b][2]);
     int total = 0, visible = 0;
-    for (int y = static_cast<int>(std::floor(v0)); y <= static_cast<int>(std::ceil(v1)); ++y) {
-      for (int x = static_cast<int>(std::floor(u0)); x <= static_cast<int>(std::ceil(u1)); ++x) {
+    const int box_x = static_cast<int>(std::floor(u0)), box_y = static_cast<int>(std::floor(v0));
+    for (int y = box_y; y <= static_cast<int>(std::ceil(v1)); ++y) {
+      for (int x = box_x; x <= static_cast<int>(std::ceil(u1)); ++x) {
         const bool inside = x >= 0 && y >= 0 && x < w && y < h;
         const float mesh_z = inside ? depth.at<float>(y, x) : -1.0f;
         cv::Vec3f sum(0, 0, 0);
@@ -389,7 +390,9 @@ void FaceRenderer::Render(const FaceScene& scene, uint64_t noise_seed, cv::Mat* 
           for (int sx = 0; sx < kSuperSamples; ++sx) {
             const double u = x + (sx + 0.5) / kSuperSamples - 0.5;
             const double v = y + (sy + 0.5) / kSuperSamples - 0.5;
-            const int k = (sx + kSuperSamples * sy + 3 * x + 5 * y) % num_times;
+            // Time samples interleaved over the box (indices from its corner,
+            // which may lie outside the image: never negative).
+            const int k = (sx + kSuperSamples * sy + 3 * (x - box_x) + 5 * (y - box_y)) % num_times;
             const Eigen::Vector2d ray = RayAt(u, v);
             const Eigen::Vector3d d(ray.x(), ray.y(), 1.0);
             const Eigen::Vector3d& c = centres[k][b];

@@ -69,7 +69,7 @@ class FrameSink {
       : codec_(codec) {
     if (codec == "png") {
       folder_ = session_dir / "frames" / camera.id;
-      fs::create_directories(folder_);
+      CreateFolders(folder_);
       return;
     }
     file_ = std::make_unique<AtomicFile>(session_dir / "video" / (camera.id + ".avi"));
@@ -149,10 +149,12 @@ SessionSynthSummary GenerateSession(const fs::path& out, const SessionSynthOptio
   // Configuration first, so that a bad file creates nothing.
   const SpeakerModel speaker_model = SpeakerModel::FromFileOrDefault(options.utterance.speaker_file);
   const LagModel lag_model = LagModel::FromFileOrDefault(options.utterance.phasing_file);
+  CheckGeneratorPhones(speaker_model, options.utterance.speaker_file.empty() ? "french_speaker.json"
+                                                                             : options.utterance.speaker_file);
   const uint64_t seed = options.seed;
   const fs::path truth = out / "ground_truth";
   for (const char* dir : {"labels", "audio", "derived", "ground_truth/projections", "ground_truth/gestural"}) {
-    fs::create_directories(out / dir);
+    CreateFolders(out / dir);
   }
   job.Begin("preparing the speaker", 0);
   const VirtualSpeaker speaker(options.beads);
@@ -243,7 +245,7 @@ SessionSynthSummary GenerateSession(const fs::path& out, const SessionSynthOptio
   const cv::Mat pattern = DrawBoardPattern(board, pattern_px_per_m);
   std::vector<int> corners_in_view(static_cast<size_t>(num_cameras * options.board_poses));
   job.Begin("rendering calibration footage", num_cameras * options.board_poses);
-  for (const Camera& camera : cameras) fs::create_directories(out / "calibration" / camera.id);
+  for (const Camera& camera : cameras) CreateFolders(out / "calibration" / camera.id);
   ParallelFor(0, num_cameras * options.board_poses, options.threads, [&](int64_t i) {
     const int c = static_cast<int>(i / options.board_poses), p = static_cast<int>(i % options.board_poses);
     cv::Mat image;
@@ -280,7 +282,7 @@ SessionSynthSummary GenerateSession(const fs::path& out, const SessionSynthOptio
   std::vector<Trajectory> projections(num_cameras, Trajectory(time_base, projection_names, num_frames));
   std::vector<std::unique_ptr<FrameSink>> sinks;
   for (const Camera& camera : cameras) {
-    fs::create_directories(out / (options.codec == "png" ? "frames" : "video"));
+    CreateFolders(out / (options.codec == "png" ? "frames" : "video"));
     sinks.push_back(std::make_unique<FrameSink>(out, camera, options.codec, options.fps));
   }
   job.Begin("rendering frames", num_frames);

@@ -124,6 +124,23 @@ std::vector<std::string> GeneratePhoneString(Rng* rng, const UtteranceOptions& o
   return phones;
 }
 
+void CheckGeneratorPhones(const SpeakerModel& speaker, const std::string& file) {
+  std::vector<std::string> needed = {"_", "R", "l", "i", "e", "a", "E", "e~"};
+  for (const Weighted& w : kOnsets) needed.push_back(w.symbol);
+  for (const Weighted& w : kCodas) needed.push_back(w.symbol);
+  for (const Weighted& w : kVowels) needed.push_back(w.symbol);
+  for (const Weighted& w : kClusterFirst) needed.push_back(w.symbol);
+  for (const Weighted& w : kGlides) needed.push_back(w.symbol);
+  for (const std::string& p : needed) {
+    if (!speaker.Find(p)) {
+      throw Error(StrCat(file, ": /phones: missing phone ", Quote(p), " that the phone-string generator uses"));
+    }
+  }
+  if (speaker.Phone("_").phone_class != PhoneClass::kSilence) {
+    throw Error(StrCat(file, ": /phones: \"_\" must be of class \"silence\""));
+  }
+}
+
 std::vector<double> RepairBoundaries(const std::vector<double>& boundaries, double min_gap) {
   const size_t n = boundaries.size();
   if (n <= 2) return boundaries;
@@ -131,6 +148,7 @@ std::vector<double> RepairBoundaries(const std::vector<double>& boundaries, doub
   // the free values 1..n-2, then clamp to the fixed ends.
   std::vector<double> c(n);
   for (size_t i = 0; i < n; ++i) c[i] = boundaries[i] - static_cast<double>(i) * min_gap;
+  FACEWORK_CHECK_MSG(c[0] <= c[n - 1], "no room for ", n - 1, " segments of ", min_gap, " s");
   std::vector<std::pair<double, int>> blocks;  // (mean, count)
   for (size_t i = 1; i + 1 < n; ++i) {
     blocks.emplace_back(c[i], 1);
@@ -239,7 +257,12 @@ UtteranceScript BuildUtterance(const std::vector<std::string>& phones, const Spe
     gestural[i] = acoustic[i] + lag_ms / 1000.0;
     script.boundaries.push_back(b);
   }
-  gestural = RepairBoundaries(gestural, lags.min_gestural_ms() / 1000.0);
+  const double min_gap = lags.min_gestural_ms() / 1000.0;
+  if (script.end_s - start_s < static_cast<double>(n) * min_gap) {
+    throw Error(StrCat("utterance ", Quote(id), ": ", n, " segments cannot each last the minimum gestural duration (",
+                       lags.min_gestural_ms(), " ms) in ", script.end_s - start_s, " s"));
+  }
+  gestural = RepairBoundaries(gestural, min_gap);
   for (BoundaryTruth& b : script.boundaries) {
     b.gestural_s = gestural[b.segment];
     b.realised_lag_ms = (b.gestural_s - b.acoustic_s) * 1000.0;

@@ -99,6 +99,10 @@ UtteranceScript BuildUtterance(const std::vector<std::string>& phones, const Spe
                                const UtteranceOptions& options,
                                const std::optional<std::vector<double>>& durations_s = std::nullopt);
 
+// Throws facework::Error naming `file` unless the speaker has every phone the
+// phone-string generator uses, and "_" as silence.
+void CheckGeneratorPhones(const SpeakerModel& speaker, const std::string& file);
+
 // Projects boundaries onto the set where consecutive values (including the
 // fixed first and last) are at least `min_gap` apart, with the least squared
 // change (pool-adjacent-violators on b_i - i * min_gap). Exposed for tests.

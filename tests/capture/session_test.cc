@@ -135,6 +135,10 @@ TEST_F(SessionTest, OutOfRangeNumbers) {
   ExpectError([](json& j) { j["utterances"][1]["start_s"] = 1.0; }, {"/utterances/1/start_s", "before utterance \"u1\" ends"});
   ExpectError([](json& j) { j["palette"][1]["rgb"][2] = 300; }, {"/palette/1/rgb/2", "[0, 255]"});
   ExpectError([](json& j) { j["calibration"]["board"]["marker_size_m"] = 0.03; }, {"marker smaller than the square"});
+  ExpectError([](json& j) { j["calibration"]["board"]["dictionary"] = "DICT_9X9_9"; },
+              {"/calibration/board/dictionary", "unknown ArUco dictionary \"DICT_9X9_9\""});
+  ExpectError([](json& j) { j["calibration"]["board"]["squares_x"] = 20; },
+              {"/calibration/board/dictionary", "needs 70 markers"});
   ExpectError([](json& j) { j["format_version"] = 7; }, {"/format_version", "newer facework"});
 }
 

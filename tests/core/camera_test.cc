@@ -116,6 +116,10 @@ TEST(Rigid3d, RoundTrip) {
   const Eigen::Vector3d x(0.1, -0.5, 2.0);
   EXPECT_NEAR((a.Inverse() * (a * x) - x).norm(), 0.0, 1e-14);
   EXPECT_NEAR(RotationErrorRad(a * a.Inverse(), Rigid3d()), 0.0, 1e-7);
+  // Composition order: (a * b) x = a (b x).
+  const Rigid3d b = Rigid3d::FromAngleAxis(Eigen::Vector3d(-0.7, 0.1, 0.2), Eigen::Vector3d(-1, 0.5, 4));
+  EXPECT_NEAR(((a * b) * x - a * (b * x)).norm(), 0.0, 1e-13);
+  EXPECT_GT(((a * b) * x - b * (a * x)).norm(), 1e-3);
   EXPECT_NEAR((a.ToMatrix() * x.homogeneous() - a * x).norm(), 0.0, 1e-14);
 }
 

@@ -87,6 +87,7 @@ TEST(Check, ThrowsInternalError) {
   EXPECT_THROW(FACEWORK_CHECK(1 + 1 == 3), InternalError);
   try {
     FACEWORK_CHECK_EQ(2, 3);
+    FAIL() << "no exception";
   } catch (const InternalError& e) {
     EXPECT_NE(std::string(e.what()).find("(2 vs 3)"), std::string::npos) << e.what();
   }

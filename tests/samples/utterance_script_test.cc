@@ -116,6 +116,10 @@ TEST(BuildUtterance, InvalidInput) {
   EXPECT_THROW(BuildUtterance({"_", "q", "_"}, speaker, lags, 1, 1, "t", 0, options), Error);
   EXPECT_THROW(BuildUtterance({"a", "p", "_"}, speaker, lags, 1, 1, "t", 0, options), Error);
   EXPECT_THROW(BuildUtterance({"_", "a", "_"}, speaker, lags, 1, 1, "t", 0, options, std::vector<double>{1, 2}), Error);
+  // No room for 5 gestural segments of at least 20 ms in 60 ms.
+  EXPECT_THROW(BuildUtterance({"_", "p", "a", "t", "_"}, speaker, lags, 1, 1, "t", 0, options,
+                              std::vector<double>{0.01, 0.01, 0.01, 0.02, 0.01}),
+               Error);
   options.min_words = 0;
   EXPECT_THROW(options.Check(), Error);
 }
