@@ -137,8 +137,8 @@ TEST_F(SessionTest, OutOfRangeNumbers) {
   ExpectError([](json& j) { j["calibration"]["board"]["marker_size_m"] = 0.03; }, {"marker smaller than the square"});
   ExpectError([](json& j) { j["calibration"]["board"]["dictionary"] = "DICT_9X9_9"; },
               {"/calibration/board/dictionary", "unknown ArUco dictionary \"DICT_9X9_9\""});
-  ExpectError([](json& j) { j["calibration"]["board"]["squares_x"] = 20; },
-              {"/calibration/board/dictionary", "needs 70 markers"});
+  ExpectError([](json& j) { j["calibration"]["board"]["squares_x"] = 30; },
+              {"/calibration/board/dictionary", "needs 75 markers"});
   ExpectError([](json& j) { j["format_version"] = 7; }, {"/format_version", "newer facework"});
 }
 
