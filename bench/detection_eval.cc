@@ -10,7 +10,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <functional>
 #include <string>
@@ -138,7 +137,6 @@ int main(int argc, char** argv) {
     }
     Score ours, ours_roi, blob_default, blob_tuned;
     BeadDetectorOptions options;
-    if (const char* w = std::getenv("FACEWORK_WEIGHT")) options.weight = static_cast<BeadDetectorOptions::Weight>(std::atoi(w));
     for (size_t c = 0; c < cameras.size(); ++c) {
       // The colour model from this camera's first five frames.
       BeadColourModel model = BeadColourModel::FromPalette(session.palette);
@@ -156,7 +154,7 @@ int main(int argc, char** argv) {
       std::vector<std::vector<cv::Rect>> windows(cameras[c].size());
       for (size_t f = 1; f < cameras[c].size(); ++f) {
         for (const BeadDetection& d : found[f - 1]) {
-          windows[f].emplace_back(static_cast<int>(d.centre_px.x()) - 8, static_cast<int>(d.centre_px.y()) - 8, 17, 17);
+          windows[f].emplace_back(static_cast<int>(d.centre_px.x()) - 10, static_cast<int>(d.centre_px.y()) - 10, 21, 21);
         }
       }
       ours_roi.seconds += Seconds([&] {

@@ -154,18 +154,21 @@ double BeadDetector::Weight(const uint8_t* bgr, int chroma) const {
   }
 }
 
-void BeadDetector::DetectInSpans(const cv::Mat& bgr, const std::vector<std::vector<Span>>& spans,
+void BeadDetector::DetectInSpans(const cv::Mat& bgr, const std::vector<Span>& spans, const std::vector<int>& row_spans,
                                  std::vector<BeadDetection>* out) const {
   const int threshold = options_.min_chroma;
   std::vector<Run> runs;
   size_t previous_begin = 0, previous_end = 0;
-  for (int y = 0; y < static_cast<int>(spans.size()); ++y) {
+  for (int y = 0; y + 1 < static_cast<int>(row_spans.size()); ++y) {
     const uint8_t* row = bgr.ptr<uint8_t>(y);
     const size_t row_begin = runs.size();
-    for (const Span& span : spans[y]) {
-    int x = span.begin;
+    for (int s = row_spans[y]; s < row_spans[y + 1]; ++s) {
+    const Span& span = spans[s];
+    // Seeds are tested on even columns in every mode, so a window sees the
+    // same runs as the full frame.
+    int x = span.begin & ~1;
     const int x_end = span.end;
-    int consumed = x - 1;  // the last pixel already in a run or rejected
+    int consumed = x - 2;  // the last pixel already in a run or rejected
     while (x < x_end) {
       // The full-frame work: skip pixels of low chroma, testing every other
       // one (a bead is several pixels wide) and stepping back one pixel when
@@ -184,7 +187,7 @@ void BeadDetector::DetectInSpans(const cv::Mat& bgr, const std::vector<std::vect
         x += 2;
         continue;
       }
-      if (x - 1 > consumed) {
+      if (x - 1 > consumed && x >= 1) {
         const uint8_t* b = row + 3 * (x - 1);
         const int cb = std::max({b[0], b[1], b[2]}) - std::min({b[0], b[1], b[2]});
         if (cb >= threshold && ColourOf(b) == colour) --x;
@@ -252,8 +255,10 @@ void BeadDetector::DetectInSpans(const cv::Mat& bgr, const std::vector<std::vect
 
 std::vector<BeadDetection> BeadDetector::Detect(const cv::Mat& bgr) const {
   FACEWORK_CHECK(bgr.type() == CV_8UC3);
+  std::vector<int> row_begin(bgr.rows + 1);
+  for (int y = 0; y <= bgr.rows; ++y) row_begin[y] = y;
   std::vector<BeadDetection> out;
-  DetectInSpans(bgr, std::vector<std::vector<Span>>(bgr.rows, {Span{0, bgr.cols}}), &out);
+  DetectInSpans(bgr, std::vector<Span>(bgr.rows, Span{0, bgr.cols}), row_begin, &out);
   return out;
 }
 
@@ -261,27 +266,32 @@ std::vector<BeadDetection> BeadDetector::DetectInRois(const cv::Mat& bgr, const 
   FACEWORK_CHECK(bgr.type() == CV_8UC3);
   // The union of the windows as sorted, disjoint spans per row, so that each
   // pixel is scanned once and a bead inside overlapping windows is one blob.
-  std::vector<std::vector<Span>> spans(bgr.rows);
+  struct RowSpan {
+    int y, begin, end;
+  };
+  std::vector<RowSpan> pieces;
   const cv::Rect image(0, 0, bgr.cols, bgr.rows);
   for (const cv::Rect& r : rois) {
     const cv::Rect c = r & image;
-    for (int y = c.y; y < c.y + c.height; ++y) spans[y].push_back({c.x, c.x + c.width});
+    for (int y = c.y; y < c.y + c.height; ++y) pieces.push_back({y, c.x, c.x + c.width});
   }
-  for (std::vector<Span>& row : spans) {
-    if (row.size() < 2) continue;
-    std::sort(row.begin(), row.end(), [](const Span& a, const Span& b) { return a.begin < b.begin; });
-    std::vector<Span> merged = {row[0]};
-    for (size_t i = 1; i < row.size(); ++i) {
-      if (row[i].begin <= merged.back().end) {
-        merged.back().end = std::max(merged.back().end, row[i].end);
-      } else {
-        merged.push_back(row[i]);
-      }
+  std::sort(pieces.begin(), pieces.end(),
+            [](const RowSpan& a, const RowSpan& b) { return a.y != b.y ? a.y < b.y : a.begin < b.begin; });
+  std::vector<Span> spans;
+  std::vector<int> row_begin(bgr.rows + 1, 0);
+  int last_y = -1;
+  for (const RowSpan& p : pieces) {
+    if (p.y == last_y && p.begin <= spans.back().end) {
+      spans.back().end = std::max(spans.back().end, p.end);
+      continue;
     }
-    row = merged;
+    spans.push_back({p.begin, p.end});
+    row_begin[p.y + 1]++;
+    last_y = p.y;
   }
+  for (int y = 0; y < bgr.rows; ++y) row_begin[y + 1] += row_begin[y];
   std::vector<BeadDetection> out;
-  DetectInSpans(bgr, spans, &out);
+  DetectInSpans(bgr, spans, row_begin, &out);
   return out;
 }
 

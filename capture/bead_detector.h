@@ -81,7 +81,9 @@ class BeadDetector {
   struct Span {
     int begin, end;  // pixels [begin, end) of a row
   };
-  void DetectInSpans(const cv::Mat& bgr, const std::vector<std::vector<Span>>& spans,
+  // Spans of row y are spans[row_begin[y] .. row_begin[y + 1]), sorted and
+  // disjoint.
+  void DetectInSpans(const cv::Mat& bgr, const std::vector<Span>& spans, const std::vector<int>& row_begin,
                      std::vector<BeadDetection>* out) const;
   double Weight(const uint8_t* bgr, int chroma) const;
   // Palette index of a chromatic pixel, through a table of hue bins.
