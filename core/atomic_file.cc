@@ -46,12 +46,12 @@ AtomicFile::~AtomicFile() {
   }
 }
 
-void AtomicFile::Commit() {
+void AtomicFile::Commit(bool durable) {
   FACEWORK_CHECK(!committed_);
   if (!fs::exists(temp_path_)) {
     throw Error(StrCat(target_.string(), ": nothing was written"));
   }
-  if (!FsyncPath(temp_path_)) {
+  if (durable && !FsyncPath(temp_path_)) {
     throw Error(StrCat(target_.string(), ": cannot flush the file to disk: ", std::strerror(errno)));
   }
   std::error_code ec;

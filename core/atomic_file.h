@@ -24,9 +24,12 @@ class AtomicFile {
   const std::filesystem::path& target() const { return target_; }
   const std::filesystem::path& temp_path() const { return temp_path_; }
 
-  // Flushes the temporary file to disk and renames it over the target.
-  // Throws facework::Error naming the target if it cannot.
-  void Commit();
+  // Flushes the temporary file to disk (unless `durable` is false: then a
+  // crash of the program still leaves the old file or the new one, but a
+  // power cut may not; for the thousands of frames of an image sequence) and
+  // renames it over the target. Throws facework::Error naming the target if
+  // it cannot.
+  void Commit(bool durable = true);
 
  private:
   std::filesystem::path target_;

@@ -67,7 +67,7 @@ class FrameSink {
  public:
   FrameSink(const fs::path& session_dir, const Camera& camera, const std::string& codec, double fps)
       : codec_(codec) {
-    if (codec == "png") {
+    if (IsImageSequence(codec)) {
       folder_ = session_dir / "frames" / camera.id;
       CreateFolders(folder_);
       return;
@@ -83,13 +83,16 @@ class FrameSink {
                          " video here (try --codec png)"));
     }
   }
+  static bool IsImageSequence(const std::string& codec) { return codec == "png" || codec == "jpg"; }
   void Write(int64_t index, const cv::Mat& frame) {
-    if (codec_ == "png") {
-      AtomicFile file(folder_ / StrCat(Pad(index), ".png"));
-      if (!cv::imwrite(file.temp_path().string(), frame, {cv::IMWRITE_PNG_COMPRESSION, 1})) {
+    if (IsImageSequence(codec_)) {
+      AtomicFile file(folder_ / StrCat(Pad(index), ".", codec_));
+      const std::vector<int> params = codec_ == "png" ? std::vector<int>{cv::IMWRITE_PNG_COMPRESSION, 1}
+                                                      : std::vector<int>{cv::IMWRITE_JPEG_QUALITY, 95};
+      if (!cv::imwrite(file.temp_path().string(), frame, params)) {
         throw Error(StrCat(file.target().string(), ": cannot write image"));
       }
-      file.Commit();
+      file.Commit(/*durable=*/false);
     } else {
       writer_.write(frame);
     }
@@ -124,8 +127,8 @@ void SessionSynthOptions::Check() const {
   if (board_poses < 4 || board_poses > 100) {
     throw Error(StrCat("session: board poses must be in [4, 100], got ", board_poses));
   }
-  if (codec != "mjpg" && codec != "ffv1" && codec != "png") {
-    throw Error(StrCat("session: --codec must be mjpg, ffv1 or png, got ", Quote(codec)));
+  if (codec != "jpg" && codec != "mjpg" && codec != "ffv1" && codec != "png") {
+    throw Error(StrCat("session: --codec must be jpg, png, mjpg or ffv1, got ", Quote(codec)));
   }
   if (!(exposure_s > 0 && exposure_s <= 1.0 / fps)) {
     throw Error(StrCat("session: exposure must be in (0, 1/fps] s, got ", exposure_s));
@@ -282,7 +285,7 @@ SessionSynthSummary GenerateSession(const fs::path& out, const SessionSynthOptio
   std::vector<Trajectory> projections(num_cameras, Trajectory(time_base, projection_names, num_frames));
   std::vector<std::unique_ptr<FrameSink>> sinks;
   for (const Camera& camera : cameras) {
-    CreateFolders(out / (options.codec == "png" ? "frames" : "video"));
+    CreateFolders(out / (FrameSink::IsImageSequence(options.codec) ? "frames" : "video"));
     sinks.push_back(std::make_unique<FrameSink>(out, camera, options.codec, options.fps));
   }
   job.Begin("rendering frames", num_frames);
@@ -351,9 +354,9 @@ SessionSynthSummary GenerateSession(const fs::path& out, const SessionSynthOptio
     sc.fps = options.fps;
     sc.width = camera.width;
     sc.height = camera.height;
-    if (options.codec == "png") {
+    if (FrameSink::IsImageSequence(options.codec)) {
       sc.footage.kind = MediaSource::Kind::kImageSequence;
-      sc.footage.path = StrCat("frames/", camera.id, "/%05d.png");
+      sc.footage.path = StrCat("frames/", camera.id, "/%05d.", options.codec);
       sc.footage.num_frames = num_frames;
     } else {
       sc.footage.kind = MediaSource::Kind::kVideo;

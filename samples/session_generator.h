@@ -21,10 +21,12 @@ struct SessionSynthOptions {
   BeadLayoutOptions beads;        // 125 + 6 beads of 3 mm
   UtteranceOptions utterance;     // phone strings and timing
   int board_poses = 20;           // calibration views
-  // Video codec: "mjpg" (OpenCV's Motion-JPEG AVI, small and lossy as many
-  // real rigs record), "ffv1" (lossless FFV1 AVI through FFmpeg, large) or
-  // "png" (a lossless image sequence per camera).
-  std::string codec = "mjpg";
+  // How frames are stored: "jpg" (a JPEG image sequence per camera, quality
+  // 95, lossy as many real rigs record), "png" (lossless image sequence,
+  // large), "mjpg" (OpenCV's own Motion-JPEG AVI writer, which writes a few
+  // damaged frames: kept to test readers on such files) or "ffv1" (lossless
+  // FFV1 AVI through FFmpeg, large and slow).
+  std::string codec = "jpg";
   double exposure_s = 0.004;      // shutter time, centred on the frame time
   int blur_samples = 4;           // instants per exposure for motion blur
   // Speak the utterances with espeak-ng (its phone events then give the
@@ -46,7 +48,7 @@ struct SessionSynthSummary {
 };
 
 // Generates a complete session folder (docs/virtual-speaker.md):
-//   session.json, video/<cam>.avi (or frames/<cam>/%05d.png),
+//   session.json, frames/<cam>/%05d.jpg (or .png, or video/<cam>.avi),
 //   calibration/<cam>/board_%02d.png, audio/session.wav,
 //   labels/<utterance>.TextGrid, derived/,
 // and apart from it, what no processing step may read,

@@ -14,7 +14,7 @@ echo "== facework demo: outputs in $OUT"
 cat <<SUMMARY
 == done
    session (what a real recording holds): $OUT/session
-     videos:        $OUT/session/video/
+     frames:        $OUT/session/frames/<camera>/
      board footage: $OUT/session/calibration/
      audio, labels: $OUT/session/audio/ $OUT/session/labels/
      ground truth:  $OUT/session/ground_truth/ (never read by the pipeline)
