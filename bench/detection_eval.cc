@@ -21,6 +21,7 @@
 #include "capture/session.h"
 #include "core/error.h"
 #include "core/trajectory_io.h"
+#include "bench/timing.h"
 #include "samples/session_generator.h"
 
 namespace fs = std::filesystem;
@@ -86,12 +87,6 @@ void Print(const char* name, const Score& s) {
               s.Quantile(0.5), s.Quantile(0.95), s.Fps());
 }
 
-template <typename F>
-double Seconds(F&& f) {
-  const auto start = std::chrono::steady_clock::now();
-  f();
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
 
 }  // namespace
 
@@ -145,7 +140,7 @@ int main(int argc, char** argv) {
       model.Learn(first, options.min_chroma);
       const BeadDetector detector(model, options);
       std::vector<std::vector<BeadDetection>> found(cameras[c].size());
-      ours.seconds += Seconds([&] {
+      ours.seconds += facework::SecondsOf([&] {
         for (size_t f = 0; f < cameras[c].size(); ++f) found[f] = detector.Detect(cameras[c][f].image);
       });
       ours.frames += static_cast<int64_t>(cameras[c].size());
@@ -157,7 +152,7 @@ int main(int argc, char** argv) {
           windows[f].emplace_back(static_cast<int>(d.centre_px.x()) - 10, static_cast<int>(d.centre_px.y()) - 10, 21, 21);
         }
       }
-      ours_roi.seconds += Seconds([&] {
+      ours_roi.seconds += facework::SecondsOf([&] {
         for (size_t f = 1; f < cameras[c].size(); ++f) roi_found[f] = detector.DetectInRois(cameras[c][f].image, windows[f]);
       });
       ours_roi.frames += static_cast<int64_t>(cameras[c].size()) - 1;
@@ -177,7 +172,7 @@ int main(int argc, char** argv) {
       for (const auto& views : cameras) {
         for (size_t f = 0; f < views.size(); f += frame_step) {
           std::vector<cv::KeyPoint> keys;
-          s->seconds += Seconds([&] { blob->detect(views[f].image, keys); });
+          s->seconds += facework::SecondsOf([&] { blob->detect(views[f].image, keys); });
           s->frames++;
           std::vector<Eigen::Vector2d> p;
           for (const cv::KeyPoint& k : keys) p.emplace_back(k.pt.x, k.pt.y);

@@ -12,18 +12,8 @@
 
 #include "core/parallel.h"
 #include "samples/corpus_generator.h"
+#include "bench/timing.h"
 #include "samples/session_generator.h"
-
-namespace {
-
-template <typename F>
-double Seconds(F&& f) {
-  const auto start = std::chrono::steady_clock::now();
-  f();
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   namespace fs = std::filesystem;
@@ -46,7 +36,7 @@ int main(int argc, char** argv) {
     facework::SessionSynthOptions options;
     options.threads = threads;
     fs::remove_all(out / "session");
-    const double s = Seconds([&] { summary = facework::GenerateSession(out / "session", options, facework::NullJob()); });
+    const double s = facework::SecondsOf([&] { summary = facework::GenerateSession(out / "session", options, facework::NullJob()); });
     row("default session (4 cams 640x480 100 fps)", threads, s, threads == cores ? 60.0 : 0.0);
   }
   std::printf("  (%d frames x %d cameras, %d beads, %.2f s of speech)\n", summary.num_frames, summary.num_cameras,
@@ -57,7 +47,7 @@ int main(int argc, char** argv) {
     facework::CorpusOptions options;
     options.threads = threads;
     fs::remove_all(out / "corpus");
-    const double s = Seconds([&] { corpus = facework::GenerateCorpus(out / "corpus", options, facework::NullJob()); });
+    const double s = facework::SecondsOf([&] { corpus = facework::GenerateCorpus(out / "corpus", options, facework::NullJob()); });
     row("corpus of 240 utterances (with 3-D beads)", threads, s, threads == cores ? 10.0 : 0.0);
   }
   std::printf("  (%d utterances, %lld frames, %lld phones, %.1f s)\n", corpus.num_utterances,
