@@ -119,7 +119,8 @@ void BeadColourModel::Learn(const std::vector<cv::Mat>& frames, int min_chroma) 
 }
 
 void BeadDetectorOptions::Check() const {
-  if (min_chroma < 1 || min_chroma > 254) throw Error(StrCat("bead detector: min chroma must be in [1, 254], got ", min_chroma));
+  if (min_chroma < 1 || min_chroma > 254)
+    throw Error(StrCat("bead detector: min chroma must be in [1, 254], got ", min_chroma));
   if (!(min_area_px > 0 && max_area_px > min_area_px)) {
     throw Error(StrCat("bead detector: expected 0 < min area < max area, got ", min_area_px, " and ", max_area_px));
   }
@@ -132,7 +133,8 @@ BeadDetector::BeadDetector(BeadColourModel model, BeadDetectorOptions options)
     : model_(std::move(model)), options_(options) {
   options_.Check();
   if (model_.hue_deg.empty()) throw Error("bead detector: the colour model has no colour");
-  for (int i = 0; i < kHueBins; ++i) colour_of_hue_[i] = static_cast<int8_t>(model_.Classify((i + 0.5) * 360.0 / kHueBins));
+  for (int i = 0; i < kHueBins; ++i)
+    colour_of_hue_[i] = static_cast<int8_t>(model_.Classify((i + 0.5) * 360.0 / kHueBins));
 }
 
 int BeadDetector::ColourOf(const uint8_t* bgr) const {
@@ -146,7 +148,8 @@ double BeadDetector::Weight(const uint8_t* bgr, int chroma) const {
       return 1.0;
     case BeadDetectorOptions::Weight::kSaturation: {
       const double s = static_cast<double>(chroma) / std::max({bgr[0], bgr[1], bgr[2]});
-      return std::clamp((s - options_.rim_saturation) / (options_.core_saturation - options_.rim_saturation), 0.05, 1.0);
+      return std::clamp((s - options_.rim_saturation) / (options_.core_saturation - options_.rim_saturation), 0.05,
+                        1.0);
     }
     case BeadDetectorOptions::Weight::kChroma:
     default:
@@ -163,61 +166,61 @@ void BeadDetector::DetectInSpans(const cv::Mat& bgr, const std::vector<Span>& sp
     const uint8_t* row = bgr.ptr<uint8_t>(y);
     const size_t row_begin = runs.size();
     for (int s = row_spans[y]; s < row_spans[y + 1]; ++s) {
-    const Span& span = spans[s];
-    // Seeds are tested on even columns in every mode, so a window sees the
-    // same runs as the full frame.
-    int x = span.begin & ~1;
-    const int x_end = span.end;
-    int consumed = x - 2;  // the last pixel already in a run or rejected
-    while (x < x_end) {
-      // The full-frame work: skip pixels of low chroma, testing every other
-      // one (a bead is several pixels wide) and stepping back one pixel when
-      // a run may have started just before.
-      const uint8_t* p = row + 3 * x;
-      const int mx = std::max({p[0], p[1], p[2]});
-      const int mn = std::min({p[0], p[1], p[2]});
-      if (mx - mn < threshold) {
-        consumed = x;
-        x += 2;
-        continue;
-      }
-      const int colour = ColourOf(p);
-      if (colour < 0) {
-        consumed = x;
-        x += 2;
-        continue;
-      }
-      if (x - 1 > consumed && x >= 1) {
-        const uint8_t* b = row + 3 * (x - 1);
-        const int cb = std::max({b[0], b[1], b[2]}) - std::min({b[0], b[1], b[2]});
-        if (cb >= threshold && ColourOf(b) == colour) --x;
-      }
-      Run run{y, x, x, colour, static_cast<int>(runs.size()), 0, 0, 0, 0, 0, 0, 0};
+      const Span& span = spans[s];
+      // Seeds are tested on even columns in every mode, so a window sees the
+      // same runs as the full frame.
+      int x = span.begin & ~1;
+      const int x_end = span.end;
+      int consumed = x - 2;  // the last pixel already in a run or rejected
       while (x < x_end) {
-        const uint8_t* q = row + 3 * x;
-        const int c = std::max({q[0], q[1], q[2]}) - std::min({q[0], q[1], q[2]});
-        if (c < threshold || ColourOf(q) != colour) break;
-        const double w = Weight(q, c);
-        run.w += w;
-        run.wx += w * x;
-        run.wy += w * y;
-        run.wxx += w * x * static_cast<double>(x);
-        run.wyy += w * y * static_cast<double>(y);
-        run.wxy += w * x * static_cast<double>(y);
-        run.count++;
-        run.x1 = x;
-        ++x;
-      }
-      consumed = x;  // the pixel that ended the run was tested too
-      runs.push_back(run);
-      // 8-connected to same-colour runs of the previous row.
-      for (size_t j = previous_begin; j < previous_end; ++j) {
-        const Run& above = runs[j];
-        if (above.colour == colour && above.x0 <= run.x1 + 1 && above.x1 >= run.x0 - 1) {
-          Unite(runs, static_cast<int>(j), static_cast<int>(runs.size() - 1));
+        // The full-frame work: skip pixels of low chroma, testing every other
+        // one (a bead is several pixels wide) and stepping back one pixel when
+        // a run may have started just before.
+        const uint8_t* p = row + 3 * x;
+        const int mx = std::max({p[0], p[1], p[2]});
+        const int mn = std::min({p[0], p[1], p[2]});
+        if (mx - mn < threshold) {
+          consumed = x;
+          x += 2;
+          continue;
+        }
+        const int colour = ColourOf(p);
+        if (colour < 0) {
+          consumed = x;
+          x += 2;
+          continue;
+        }
+        if (x - 1 > consumed && x >= 1) {
+          const uint8_t* b = row + 3 * (x - 1);
+          const int cb = std::max({b[0], b[1], b[2]}) - std::min({b[0], b[1], b[2]});
+          if (cb >= threshold && ColourOf(b) == colour) --x;
+        }
+        Run run{y, x, x, colour, static_cast<int>(runs.size()), 0, 0, 0, 0, 0, 0, 0};
+        while (x < x_end) {
+          const uint8_t* q = row + 3 * x;
+          const int c = std::max({q[0], q[1], q[2]}) - std::min({q[0], q[1], q[2]});
+          if (c < threshold || ColourOf(q) != colour) break;
+          const double w = Weight(q, c);
+          run.w += w;
+          run.wx += w * x;
+          run.wy += w * y;
+          run.wxx += w * x * static_cast<double>(x);
+          run.wyy += w * y * static_cast<double>(y);
+          run.wxy += w * x * static_cast<double>(y);
+          run.count++;
+          run.x1 = x;
+          ++x;
+        }
+        consumed = x;  // the pixel that ended the run was tested too
+        runs.push_back(run);
+        // 8-connected to same-colour runs of the previous row.
+        for (size_t j = previous_begin; j < previous_end; ++j) {
+          const Run& above = runs[j];
+          if (above.colour == colour && above.x0 <= run.x1 + 1 && above.x1 >= run.x0 - 1) {
+            Unite(runs, static_cast<int>(j), static_cast<int>(runs.size() - 1));
+          }
         }
       }
-    }
     }
     previous_begin = row_begin;
     previous_end = runs.size();
