@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <memory>
 #include <queue>
 #include <set>
 
@@ -343,36 +344,41 @@ std::vector<CameraViews> DetectSessionBoards(const Session& session, int threads
     throw Error(StrCat(session.directory.string(), "/session.json: /calibration/footage: no board footage for camera(s) ",
                        Join(missing, ", ")));
   }
-  // Read every image of every camera, then detect in parallel.
-  struct Item {
-    int camera;
-    int view;
-    std::string name;
-    cv::Mat image;
-  };
-  std::vector<Item> items;
-  std::vector<CameraViews> cameras;
+  // Each camera's footage in order, in batches detected in parallel, so that
+  // long board videos are never held in memory whole.
+  constexpr int64_t kBatch = 64;
+  int64_t total = 0;
+  std::vector<std::unique_ptr<FrameReader>> readers;
   for (const SessionCamera& c : session.cameras) {
     const MediaSource* source = nullptr;
     for (const auto& [id, s] : session.calibration.footage) {
       if (id == c.id) source = &s;
     }
-    FrameReader reader(session, *source, StrCat("camera ", c.id, " board footage"), c.width, c.height);
-    for (int64_t f = 0; f < reader.num_frames(); ++f) {
-      items.push_back({static_cast<int>(cameras.size()), static_cast<int>(f), reader.FrameName(f), reader.Read(f)});
-    }
-    cameras.push_back({c.id, c.width, c.height, {}});
+    readers.push_back(std::make_unique<FrameReader>(session, *source, StrCat("camera ", c.id, " board footage"),
+                                                    c.width, c.height));
+    total += readers.back()->num_frames();
   }
-  std::vector<BoardObservation> found(items.size());
-  job.Begin("detecting the board", static_cast<int64_t>(items.size()));
-  ParallelFor(0, static_cast<int64_t>(items.size()), threads, [&](int64_t i) {
-    found[i] = DetectBoard(items[i].image, session.calibration.board);
-    found[i].view = items[i].name;
-    found[i].view_index = items[i].view;
-    job.Advance();
-  });
-  for (size_t i = 0; i < items.size(); ++i) {
-    if (found[i].size() > 0) cameras[items[i].camera].observations.push_back(found[i]);
+  job.Begin("detecting the board", total);
+  std::vector<CameraViews> cameras;
+  for (size_t c = 0; c < session.cameras.size(); ++c) {
+    const SessionCamera& camera = session.cameras[c];
+    cameras.push_back({camera.id, camera.width, camera.height, {}});
+    FrameReader& reader = *readers[c];
+    for (int64_t first = 0; first < reader.num_frames(); first += kBatch) {
+      const int64_t count = std::min(kBatch, reader.num_frames() - first);
+      std::vector<cv::Mat> images;
+      for (int64_t f = first; f < first + count; ++f) images.push_back(reader.Read(f));
+      std::vector<BoardObservation> found(static_cast<size_t>(count));
+      ParallelFor(0, count, threads, [&](int64_t i) {
+        found[i] = DetectBoard(images[i], session.calibration.board);
+        found[i].view = reader.FrameName(first + i);
+        found[i].view_index = static_cast<int>(first + i);
+        job.Advance();
+      });
+      for (BoardObservation& o : found) {
+        if (o.size() > 0) cameras.back().observations.push_back(std::move(o));
+      }
+    }
   }
   return cameras;
 }
