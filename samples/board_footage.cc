@@ -12,6 +12,17 @@ namespace {
 constexpr double kMargin_m = 0.012;
 }  // namespace
 
+BoardSpec DefaultCalibrationBoard() {
+  BoardSpec board;
+  board.type = BoardSpec::Type::kCharuco;
+  board.squares_x = 7;
+  board.squares_y = 5;
+  board.square_size_m = 0.022;
+  board.marker_size_m = 0.016;
+  board.dictionary = "DICT_4X4_50";
+  return board;
+}
+
 std::vector<Rigid3d> MakeBoardPoses(const BoardSpec& board, int num_poses, uint64_t seed) {
   Rng rng(seed);
   const Eigen::Vector3d size(board.squares_x * board.square_size_m, board.squares_y * board.square_size_m, 0);

@@ -12,6 +12,10 @@
 
 namespace facework {
 
+// The board the virtual operator holds: a 7 x 5 ChArUco board of 22 mm
+// squares and 16 mm DICT_4X4_50 markers (15.4 x 11 cm).
+BoardSpec DefaultCalibrationBoard();
+
 // Where the operator holds the calibration board for each view: near the
 // speaker's head, facing the rig, tilted up to about 40 degrees, with a few
 // poses pushed to one side or turned so that some cameras miss them.

@@ -109,6 +109,12 @@ CameraLook CameraLook::Random(uint64_t seed) {
   return look;
 }
 
+std::array<float, 3> LinearAlbedo(const PaletteColour& colour) {
+  std::array<float, 3> out{};
+  for (int c = 0; c < 3; ++c) out[c] = static_cast<float>(std::pow(colour.rgb[c] / 255.0, 2.2));
+  return out;
+}
+
 const cv::Mat& SkinTexture() {
   static const cv::Mat texture = [] {
     constexpr int kSize = 1024;

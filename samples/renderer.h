@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
 
+#include "capture/session.h"
 #include "core/camera.h"
 #include "fitting/face_mesh.h"
 #include "samples/virtual_face.h"
@@ -80,6 +81,10 @@ class FaceRenderer {
   cv::Mat rays_;        // CV_32FC2 per pixel centre
   cv::Mat vignette_;    // CV_32F
 };
+
+// Linear RGB in [0, 1] of a palette colour's nominal sRGB (gamma 2.2), the
+// albedo a bead of that colour is rendered with.
+std::array<float, 3> LinearAlbedo(const PaletteColour& colour);
 
 // The procedural skin texture (linear RGB, CV_32FC3) sampled by UV.
 const cv::Mat& SkinTexture();

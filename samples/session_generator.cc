@@ -45,23 +45,6 @@ enum SeedStream : uint64_t {
   kStreamTiming,
 };
 
-std::array<float, 3> LinearAlbedo(const PaletteColour& colour) {
-  std::array<float, 3> out{};
-  for (int c = 0; c < 3; ++c) out[c] = static_cast<float>(std::pow(colour.rgb[c] / 255.0, 2.2));
-  return out;
-}
-
-BoardSpec DefaultBoard() {
-  BoardSpec board;
-  board.type = BoardSpec::Type::kCharuco;
-  board.squares_x = 7;
-  board.squares_y = 5;
-  board.square_size_m = 0.022;
-  board.marker_size_m = 0.016;
-  board.dictionary = "DICT_4X4_50";
-  return board;
-}
-
 // One camera's video output: a video file or an image sequence.
 class FrameSink {
  public:
@@ -242,7 +225,7 @@ SessionSynthSummary GenerateSession(const fs::path& out, const SessionSynthOptio
     session.audio = "audio/session.wav";
   }
   // Calibration footage: every camera films every board pose.
-  const BoardSpec board = DefaultBoard();
+  const BoardSpec board = DefaultCalibrationBoard();
   const std::vector<Rigid3d> board_poses = MakeBoardPoses(board, options.board_poses, DeriveSeed(seed, kStreamBoard));
   const double pattern_px_per_m = 8000.0;
   const cv::Mat pattern = DrawBoardPattern(board, pattern_px_per_m);

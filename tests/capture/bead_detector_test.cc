@@ -41,9 +41,7 @@ Frame Render(double azimuth_deg, double jaw, uint64_t seed) {
     for (size_t k = 0; k < palette.size(); ++k) {
       if (palette[k].name != b.colour) continue;
       f.colour.push_back(static_cast<int>(k));
-      scene.bead_albedo.push_back({static_cast<float>(std::pow(palette[k].rgb[0] / 255.0, 2.2)),
-                                   static_cast<float>(std::pow(palette[k].rgb[1] / 255.0, 2.2)),
-                                   static_cast<float>(std::pow(palette[k].rgb[2] / 255.0, 2.2))});
+      scene.bead_albedo.push_back(LinearAlbedo(palette[k]));
     }
   }
   std::vector<BeadView> views;

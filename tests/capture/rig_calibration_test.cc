@@ -16,17 +16,6 @@
 namespace facework {
 namespace {
 
-BoardSpec Charuco() {
-  BoardSpec b;
-  b.type = BoardSpec::Type::kCharuco;
-  b.squares_x = 7;
-  b.squares_y = 5;
-  b.square_size_m = 0.022;
-  b.marker_size_m = 0.016;
-  b.dictionary = "DICT_4X4_50";
-  return b;
-}
-
 // Observations of a board in true poses through true cameras, with noise.
 std::vector<CameraViews> Observe(const std::vector<Camera>& cameras, const std::vector<Rigid3d>& poses,
                                  const BoardSpec& board, double noise_px, uint64_t seed) {
@@ -57,7 +46,7 @@ std::vector<CameraViews> Observe(const std::vector<Camera>& cameras, const std::
 TEST(CalibrateRig, RecoversASyntheticRig) {
   CameraRigOptions rig;
   const std::vector<Camera> truth = MakeCameraRig(rig, 5);
-  const BoardSpec board = Charuco();
+  const BoardSpec board = DefaultCalibrationBoard();
   const std::vector<Rigid3d> poses = MakeBoardPoses(board, 40, 6);
   std::vector<CameraViews> views = Observe(truth, poses, board, 0.1, 7);
   // A few gross detection errors, which the robust pass must drop.
@@ -97,7 +86,7 @@ TEST(CalibrateRig, RecoversASyntheticRig) {
 }
 
 TEST(CalibrateRig, InvalidInput) {
-  const BoardSpec board = Charuco();
+  const BoardSpec board = DefaultCalibrationBoard();
   const std::vector<Camera> truth = MakeCameraRig(CameraRigOptions{}, 5);
   const std::vector<Rigid3d> poses = MakeBoardPoses(board, 12, 6);
   std::vector<CameraViews> views = Observe(truth, poses, board, 0.1, 7);
