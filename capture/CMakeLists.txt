@@ -4,6 +4,7 @@ facework_add_library(capture
     bead_detector.cc
     board_detector.cc
     calibration_io.cc
+    marker_set.cc
     media_reader.cc
     opencv_stereo_reference.cc
     rig_calibration.cc
