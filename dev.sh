@@ -5,6 +5,8 @@
 #   ./dev.sh test    install what is missing, build, run every test through CTest
 #   ./dev.sh bench   build and run the benchmark programs of bench/
 #   ./dev.sh build   install what is missing and build
+#   ./dev.sh fuzz [S] build the libFuzzer targets with clang (build-fuzz/) and run
+#                    each label parser's for S seconds (default 60); not part of test
 # Environment: BUILD_DIR (default build), JOBS (default: all cores), CI=true
 # turns warnings into errors.
 set -euo pipefail
@@ -34,8 +36,11 @@ case "${1:-}" in
     build
     for b in "$BUILD_DIR"/bench/bench_*; do "$b"; done
     ;;
+  fuzz)
+    fuzz/run.sh "${@:2}"
+    ;;
   *)
-    echo "usage: ./dev.sh demo|test|bench|build" >&2
+    echo "usage: ./dev.sh demo|test|bench|build|fuzz [seconds]" >&2
     exit 1
     ;;
 esac

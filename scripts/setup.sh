@@ -16,6 +16,7 @@ PACKAGES=(
   libopencv-contrib-dev # ChArUco boards (aruco module)
   nlohmann-json3-dev    # session.json and every JSON file
   libcli11-dev          # the facework command line
+  libexpat1-dev         # XML parser for ELAN EAF label files
   libgtest-dev          # unit tests
   libgmock-dev          # unit tests (matchers)
   qtbase5-dev           # the GUI (widgets, QtTest)

@@ -71,6 +71,7 @@ class LineReader {
     if (pos_ >= line_.size()) return std::nullopt;
     char quote = 0;
     if (line_[pos_] == '"' || line_[pos_] == '\'') quote = line_[pos_++];
+    last_quoted_ = quote != 0;
     std::string field;
     while (true) {
       if (pos_ >= line_.size()) {
@@ -104,7 +105,25 @@ class LineReader {
   const std::string& name_;
   int line_number_;
   size_t pos_ = 0;
+  bool last_quoted_ = false;
+
+ public:
+  // True if the field NextField() returned last was in quotes.
+  bool last_quoted() const { return last_quoted_; }
 };
+
+// True if an unquoted field reads entirely as a decimal number (a score).
+bool IsNumber(std::string_view field) {
+  // from_chars also reads "inf" and "nan", which are labels here.
+  if (field.find_first_of("0123456789") == std::string_view::npos ||
+      field.find_first_not_of("0123456789+-.eE") != std::string_view::npos) {
+    return false;
+  }
+  if (field[0] == '+') field.remove_prefix(1);
+  double value = 0;
+  const auto [end, ec] = std::from_chars(field.data(), field.data() + field.size(), value);
+  return end == field.data() + field.size() && (ec == std::errc() || ec == std::errc::result_out_of_range);
+}
 
 int64_t ParseUnits(const LineReader& reader, const std::string& field, const char* what) {
   int64_t value = 0;
@@ -204,6 +223,188 @@ IntervalTier ParseHtkLabel(std::string_view text, const std::string& tier_name,
 
 IntervalTier ReadHtkLabel(const std::filesystem::path& path, const std::string& tier_name) {
   return ParseHtkLabel(ReadFile(path), tier_name, path.string());
+}
+
+// ------------------------------------------------------------ multiple levels
+
+std::string HtkLevelName(const std::vector<std::string>& level_names, size_t level) {
+  if (level < level_names.size()) return level_names[level];
+  return StrCat("level", level + 1);
+}
+
+std::string FormatHtkTranscription(const TierDocument& doc, const std::vector<std::string>& tier_names) {
+  doc.Check();
+  std::vector<const IntervalTier*> levels;
+  if (tier_names.empty()) {
+    for (size_t t = 0; t < doc.num_tiers(); ++t) {
+      if (!doc.IsIntervalTier(t)) {
+        throw Error(StrCat("tier ", Quote(doc.TierName(t)),
+                           ": expected interval tiers only for HTK labels (they cannot hold points), got a point tier; "
+                           "name the tiers to write as levels to leave it out"));
+      }
+      levels.push_back(&doc.interval_tier(t));
+    }
+  } else {
+    for (const std::string& name : tier_names) {
+      const std::optional<size_t> t = doc.FindTier(name);
+      if (!t) throw Error(StrCat("expected a tier of the document to write as an HTK level, got ", Quote(name)));
+      if (!doc.IsIntervalTier(*t)) {
+        throw Error(StrCat("tier ", Quote(name), ": expected an interval tier for an HTK level, got a point tier"));
+      }
+      levels.push_back(&doc.interval_tier(*t));
+    }
+  }
+  if (levels.empty()) return "";
+  // Level 1 checks durations and ranges as FormatHtkLabel does.
+  const IntervalTier& base = *levels[0];
+  const std::string base_text = FormatHtkLabel(base);
+  std::vector<int64_t> base_starts;
+  for (const Interval& x : base.intervals()) base_starts.push_back(SecondsToHtkUnits(x.start_s));
+  const int64_t base_end = base.empty() ? 0 : SecondsToHtkUnits(base.end_s());
+  // aux[line][k-1]: the label level k+1 starts on that line, if any.
+  std::vector<std::vector<std::optional<std::string>>> aux(base.size(),
+                                                           std::vector<std::optional<std::string>>(levels.size() - 1));
+  for (size_t k = 1; k < levels.size(); ++k) {
+    const IntervalTier& tier = *levels[k];
+    const std::string where = StrCat("tier ", Quote(tier.name()), " (HTK level ", k + 1, "): ");
+    if (tier.empty()) throw Error(StrCat(where, "expected at least one interval, got none"));
+    if (SecondsToHtkUnits(tier.end_s()) != base_end) {
+      throw Error(StrCat(where, "expected it to end with level 1 (tier ", Quote(base.name()), ", ",
+                         FormatDouble(base.end_s()), " s), got ", FormatDouble(tier.end_s()), " s"));
+    }
+    for (size_t i = 0; i < tier.size(); ++i) {
+      const int64_t start = SecondsToHtkUnits(tier[i].start_s);
+      const auto it = std::lower_bound(base_starts.begin(), base_starts.end(), start);
+      if (it == base_starts.end() || *it != start) {
+        throw Error(StrCat(where, "interval ", i + 1, ": expected a start at a boundary of level 1 (tier ",
+                           Quote(base.name()), "), got ", FormatDouble(tier[i].start_s),
+                           " s; HTK levels must nest, write such tiers to separate files"));
+      }
+      const size_t line = static_cast<size_t>(it - base_starts.begin());
+      if (k > 1 && !aux[line][k - 2]) {
+        throw Error(StrCat(where, "interval ", i + 1, ": expected level ", k, " (tier ", Quote(levels[k - 1]->name()),
+                           ") to start a segment at ", FormatDouble(tier[i].start_s),
+                           " s too (HTK's auxiliary labels are positional), got none"));
+      }
+      aux[line][k - 1] = tier[i].label;
+    }
+  }
+  std::string out;
+  size_t line = 0;
+  size_t pos = 0;
+  while (pos < base_text.size()) {
+    const size_t eol = base_text.find('\n', pos);
+    out.append(base_text, pos, eol - pos);
+    for (const std::optional<std::string>& label : aux[line]) {
+      if (!label) break;
+      std::string field = FormatHtkString(*label);
+      if (IsNumber(field)) field = "\"" + field + "\"";  // would read as a score
+      out += " " + field;
+    }
+    out += '\n';
+    pos = eol + 1;
+    ++line;
+  }
+  return out;
+}
+
+TierDocument ParseHtkTranscription(std::string_view decoded, const std::vector<std::string>& level_names,
+                                   const std::string& name_for_errors, int first_line) {
+  struct Level {
+    std::vector<Interval> intervals;
+  };
+  std::vector<Level> levels(1);
+  int64_t previous_end = 0;
+  bool any = false;
+  int line_number = first_line - 1;
+  size_t pos = 0;
+  while (pos < decoded.size()) {
+    const size_t eol = std::min(decoded.find('\n', pos), decoded.size());
+    const std::string_view line = decoded.substr(pos, eol - pos);
+    pos = eol + 1;
+    ++line_number;
+    const std::string_view trimmed = Trim(line);
+    if (trimmed.empty()) continue;
+    if (trimmed == "///") break;  // the next alternative transcription
+    LineReader reader(line, name_for_errors, line_number);
+    if (trimmed.substr(0, 7) == "#!MLF!#") {
+      reader.Fail("an HTK label file", "a master label file header (#!MLF!#); read it as an MLF");
+    }
+    const std::optional<std::string> start_field = reader.NextField();
+    const bool start_quoted = reader.last_quoted();
+    const std::optional<std::string> end_field = reader.NextField();
+    const bool end_quoted = reader.last_quoted();
+    std::optional<std::string> label = reader.NextField();
+    if (!label || start_quoted || end_quoted) {
+      reader.Fail("\"<start> <end> <label>\" with times in 100 ns units", Quote(trimmed));
+    }
+    const int64_t start = ParseUnits(reader, *start_field, "a start time");
+    const int64_t end = ParseUnits(reader, *end_field, "an end time");
+    if (any && start != previous_end) {
+      reader.Fail(StrCat("a start time = the previous line's end time ", previous_end),
+                  StrCat(start, start < previous_end ? " (overlapping labels)" : " (a gap between labels)"));
+    }
+    if (end <= start) {
+      reader.Fail(StrCat("an end time > the start time ", start),
+                  StrCat(end, end < start ? " (a negative duration)" : " (a zero duration)"));
+    }
+    std::vector<std::string> labels = {std::move(*label)};
+    // Then [score] { auxname [auxscore] }.
+    bool expect_score = true;
+    while (std::optional<std::string> field = reader.NextField()) {
+      if (!reader.last_quoted() && IsNumber(*field)) {
+        if (!expect_score) reader.Fail("a label after a score", StrCat("a second score ", Quote(*field)));
+        expect_score = false;
+        continue;
+      }
+      labels.push_back(std::move(*field));
+      expect_score = true;
+    }
+    for (const std::string& l : labels) {
+      if (!IsValidUtf8(l) || l.find('\0') != std::string::npos) {
+        reader.Fail("a UTF-8 label without NUL characters", Quote(l));
+      }
+    }
+    const double start_s = HtkUnitsToSeconds(start);
+    const double end_s = HtkUnitsToSeconds(end);
+    if (labels.size() > levels.size()) levels.resize(labels.size());
+    for (size_t k = 0; k < levels.size(); ++k) {
+      std::vector<Interval>& intervals = levels[k].intervals;
+      if (k < labels.size()) {
+        if (!intervals.empty()) intervals.back().end_s = start_s;
+        intervals.push_back(Interval{start_s, end_s, std::move(labels[k])});
+      } else if (!intervals.empty()) {
+        intervals.back().end_s = end_s;  // the level's segment goes on
+      }
+    }
+    previous_end = end;
+    any = true;
+  }
+  const std::vector<Interval>& base = levels[0].intervals;
+  TierDocument doc(base.empty() ? 0.0 : base.front().start_s, base.empty() ? 0.0 : base.back().end_s);
+  for (size_t k = 0; k < levels.size(); ++k) {
+    const std::string name = HtkLevelName(level_names, k);
+    if (doc.FindTier(name)) {
+      throw Error(StrCat(name_for_errors, ": expected distinct names for the HTK levels, got ", Quote(name), " twice"));
+    }
+    doc.AddTier(IntervalTier(name, std::move(levels[k].intervals)));
+  }
+  return doc;
+}
+
+TierDocument ParseHtkLabelLevels(std::string_view bytes, const std::vector<std::string>& level_names,
+                                 const std::string& name_for_errors) {
+  return ParseHtkTranscription(DecodeTextFile(bytes, name_for_errors), level_names, name_for_errors);
+}
+
+TierDocument ReadHtkLabelLevels(const std::filesystem::path& path, const std::vector<std::string>& level_names) {
+  return ParseHtkLabelLevels(ReadFile(path), level_names, path.string());
+}
+
+void WriteHtkLabelLevels(const TierDocument& doc, const std::filesystem::path& path,
+                         const std::vector<std::string>& tier_names) {
+  const std::string text = FormatHtkTranscription(doc, tier_names);
+  WriteFileAtomically(path, text);
 }
 
 }  // namespace facework

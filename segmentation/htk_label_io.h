@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "segmentation/tier.h"
 
@@ -66,6 +67,63 @@ IntervalTier ParseHtkLabel(std::string_view text, const std::string& tier_name,
 
 // Reads and parses the HTK label file at path; errors start with path.string().
 IntervalTier ReadHtkLabel(const std::filesystem::path& path, const std::string& tier_name);
+
+// ------------------------------------------------------------ multiple levels
+//
+// HTK label files hold several levels of one segmentation (The HTK Book,
+// 6.2.1): each line is
+//   <start> <end> <name> [<score>] { <auxname> [<auxscore>] }
+// where <name> is level 1 (the lowest, shortest segments, e.g. phones) and
+// the k-th auxiliary name is level k+1 (e.g. words). A level-k label on a
+// line starts a level-k segment at that line's start; it lasts until the
+// next line with a level-k label, or to the end of the last line. So the
+// boundaries of every level are boundaries of level 1, and a level-(k+1)
+// segment can only start where a level-k segment starts.
+//
+// Levels map onto the interval tiers of a TierDocument, level 1 first. A
+// field that is not quoted and reads entirely as a decimal number (e.g.
+// "-12.5", "3e2") is a score, never a label: the writer quotes labels that
+// would read as numbers. Scores are not kept.
+
+// The name of level `level` (0-based) when reading: level_names[level] if
+// given, else "level1", "level2", ...
+std::string HtkLevelName(const std::vector<std::string>& level_names, size_t level);
+
+// Formats the listed interval tiers of doc as the levels of one HTK
+// transcription (the first tier is level 1), one line per level-1 interval,
+// LF line endings; an empty tier_names means every interval tier in document
+// order. Throws facework::Error naming the tier if a named tier is missing or
+// a point tier, tier_names is empty but doc has a point tier (HTK cannot hold
+// points; name the tiers to leave it out), a level is empty, a boundary of a
+// higher level is not a boundary of level 1 after rounding to 100 ns units
+// (the levels do not nest), a level does not end with level 1, a level starts
+// a segment where the level below it does not, or as FormatHtkLabel for
+// level 1.
+std::string FormatHtkTranscription(const TierDocument& doc, const std::vector<std::string>& tier_names = {});
+
+// Parses one HTK transcription with all its levels: decoded is UTF-8 text
+// with LF line endings (see DecodeTextFile), whose first line is line
+// first_line of the file named name_for_errors. Reading stops at a "///"
+// line (only the first alternative is read). Levels become interval tiers
+// named by HtkLevelName(); the document spans level 1 ([0, 0] and one empty
+// tier when there are no lines). Throws facework::Error
+// "<name>:<line>: expected ..., got ..." for the defects ParseHtkLabel
+// rejects (and quoted times, and two scores in a row), and facework::Error if
+// two levels get the same name.
+TierDocument ParseHtkTranscription(std::string_view decoded, const std::vector<std::string>& level_names,
+                                   const std::string& name_for_errors, int first_line = 1);
+
+// Decodes and parses an HTK label file with all its levels (see
+// ParseHtkTranscription); errors name name_for_errors.
+TierDocument ParseHtkLabelLevels(std::string_view bytes, const std::vector<std::string>& level_names,
+                                 const std::string& name_for_errors);
+
+// Reads a label file with all its levels; errors start with path.string().
+TierDocument ReadHtkLabelLevels(const std::filesystem::path& path, const std::vector<std::string>& level_names = {});
+
+// Writes FormatHtkTranscription(doc, tier_names) to path atomically.
+void WriteHtkLabelLevels(const TierDocument& doc, const std::filesystem::path& path,
+                         const std::vector<std::string>& tier_names = {});
 
 }  // namespace facework
 

@@ -105,6 +105,29 @@ std::optional<size_t> IntervalTier::IntervalAt(double t_s) const {
   return static_cast<size_t>(it - intervals_.begin());
 }
 
+std::optional<size_t> IntervalTier::NearestBoundary(double t_s) const {
+  if (intervals_.empty() || std::isnan(t_s)) return std::nullopt;
+  // Boundary b is intervals_[b].start_s for b < n and the last end for b = n.
+  const size_t n = intervals_.size();
+  const auto boundary = [&](size_t b) { return b < n ? intervals_[b].start_s : intervals_.back().end_s; };
+  // First boundary >= t_s (binary search on starts, then the end).
+  const auto it = std::lower_bound(intervals_.begin(), intervals_.end(), t_s,
+                                   [](const Interval& x, double t) { return x.start_s < t; });
+  size_t after = static_cast<size_t>(it - intervals_.begin());
+  if (after == n && !(intervals_.back().end_s >= t_s)) return n;
+  if (after == 0) return 0;
+  const size_t before = after - 1;
+  return t_s - boundary(before) <= boundary(after) - t_s ? before : after;
+}
+
+std::optional<size_t> IntervalTier::FindBoundary(double t_s, double tolerance_s) const {
+  const std::optional<size_t> b = NearestBoundary(t_s);
+  if (!b) return std::nullopt;
+  const double time = *b < intervals_.size() ? intervals_[*b].start_s : intervals_.back().end_s;
+  if (!(std::fabs(time - t_s) <= tolerance_s)) return std::nullopt;
+  return b;
+}
+
 void IntervalTier::Check() const { CheckIntervals(name_, intervals_); }
 
 bool IntervalTier::operator==(const IntervalTier& other) const {
@@ -161,6 +184,33 @@ void TierDocument::AddTier(IntervalTier tier) {
 void TierDocument::AddTier(PointTier tier) {
   CheckNewTier(tier.name(), tier.empty(), tier.start_s(), tier.end_s(), tiers_.size());
   tiers_.emplace_back(std::move(tier));
+}
+
+void TierDocument::CheckReplacement(size_t i, const std::string& name, bool empty, double start_s,
+                                    double end_s) const {
+  for (size_t j = 0; j < tiers_.size(); ++j) {
+    if (j != i && TierName(j) == name) {
+      throw Error(StrCat(TierPrefix(name), "expected a tier name not used by another tier, got ", Quote(name)));
+    }
+  }
+  CheckNewTier(name, empty, start_s, end_s, 0);
+}
+
+void TierDocument::ReplaceTier(size_t i, IntervalTier tier) {
+  FACEWORK_CHECK_LT(i, tiers_.size());
+  CheckReplacement(i, tier.name(), tier.empty(), tier.start_s(), tier.end_s());
+  tiers_[i] = std::move(tier);
+}
+
+void TierDocument::ReplaceTier(size_t i, PointTier tier) {
+  FACEWORK_CHECK_LT(i, tiers_.size());
+  CheckReplacement(i, tier.name(), tier.empty(), tier.start_s(), tier.end_s());
+  tiers_[i] = std::move(tier);
+}
+
+void TierDocument::RemoveTier(size_t i) {
+  FACEWORK_CHECK_LT(i, tiers_.size());
+  tiers_.erase(tiers_.begin() + static_cast<std::ptrdiff_t>(i));
 }
 
 const std::string& TierDocument::TierName(size_t i) const {

@@ -90,6 +90,16 @@ class IntervalTier {
   // O(log n) (binary search).
   std::optional<size_t> IntervalAt(double t_s) const;
 
+  // Index b (0..size()) of the boundary nearest to t_s, where boundary b is
+  // the start of interval b and boundary size() the end of the last one; ties
+  // go to the earlier boundary. nullopt when the tier is empty or t_s is NaN.
+  std::optional<size_t> NearestBoundary(double t_s) const;
+
+  // Index of the boundary equal to t_s within tolerance_s (|b - t_s| <=
+  // tolerance_s; tolerance 0 asks for exact equality), the nearest one if
+  // several are; nullopt if there is none.
+  std::optional<size_t> FindBoundary(double t_s, double tolerance_s = 0.0) const;
+
   // Re-checks the invariants; throws facework::Error describing the first
   // one that fails.
   void Check() const;
@@ -184,6 +194,18 @@ class TierDocument {
   // Index of the tier of that name, or nullopt.
   std::optional<size_t> FindTier(const std::string& name) const;
 
+  // Replaces tier i by a tier of either kind (the kind may change). Throws
+  // facework::Error, leaving the document as it was, if another tier has the
+  // new tier's name or the new tier reaches outside [start_s, end_s];
+  // facework::InternalError if i >= num_tiers(). The edit commands of
+  // edit_commands.h are built on this.
+  void ReplaceTier(size_t i, IntervalTier tier);
+  void ReplaceTier(size_t i, PointTier tier);
+
+  // Removes tier i; later tiers move up by one. Throws
+  // facework::InternalError if i >= num_tiers().
+  void RemoveTier(size_t i);
+
   // Re-checks every invariant, of the document and of each tier; throws
   // facework::Error on the first failure.
   void Check() const;
@@ -198,6 +220,11 @@ class TierDocument {
   // (ignored when empty) cannot follow the first num_earlier tiers.
   void CheckNewTier(const std::string& name, bool empty, double start_s, double end_s,
                     size_t num_earlier) const;
+  // Throws facework::Error if a tier named `name` with times [start_s, end_s]
+  // cannot stand in place of tier i (a name clash with any other tier, or
+  // times outside the range).
+  void CheckReplacement(size_t i, const std::string& name, bool empty, double start_s,
+                        double end_s) const;
 
   double start_s_ = 0;
   double end_s_ = 0;

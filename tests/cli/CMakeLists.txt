@@ -1,3 +1,8 @@
 facework_add_test(cli cli DEPS facework::core)
 target_compile_definitions(test_cli_cli PRIVATE FACEWORK_BINARY="$<TARGET_FILE:facework>")
 add_dependencies(test_cli_cli facework)
+
+# labels convert/compare and export units (issue 7).
+facework_add_test(cli labels_cli DEPS facework::segmentation)
+target_compile_definitions(test_cli_labels_cli PRIVATE FACEWORK_BINARY="$<TARGET_FILE:facework>")
+add_dependencies(test_cli_labels_cli facework)
