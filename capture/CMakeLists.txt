@@ -1,14 +1,24 @@
 facework_add_library(capture
   SOURCES
     board.cc
+    assignment.cc
     bead_detector.cc
+    bead_labelling.cc
+    bead_tracker.cc
     board_detector.cc
+    c3d_io.cc
     calibration_io.cc
+    marker_csv_io.cc
+    marker_io.cc
+    gap_filling.cc
     marker_set.cc
     media_reader.cc
     opencv_stereo_reference.cc
     rig_calibration.cc
     session.cc
+    session_tracking.cc
+    trc_io.cc
+    triangulation.cc
   PUBLIC_DEPS
     facework::segmentation
     Ceres::ceres

@@ -4,6 +4,8 @@
 #include <limits>
 
 #include "core/error.h"
+#include "core/strings.h"
+#include "core/trajectory_io.h"
 
 namespace facework {
 
@@ -54,8 +56,8 @@ void MarkerSet::Check() const {
   for (int64_t f = 0; f < num_frames(); ++f) {
     for (int m = 0; m < num_markers(); ++m) {
       const uint8_t flags = positions.flags(f, 3 * m);
-      FACEWORK_CHECK_MSG(positions.flags(f, 3 * m + 1) == flags && positions.flags(f, 3 * m + 2) == flags,
-                         "marker ", labels[m], " frame ", f, ": x, y, z disagree on validity");
+      FACEWORK_CHECK_MSG(positions.flags(f, 3 * m + 1) == flags && positions.flags(f, 3 * m + 2) == flags, "marker ",
+                         labels[m], " frame ", f, ": x, y, z disagree on validity");
     }
   }
 }
@@ -77,6 +79,65 @@ MarkerSet MakeMarkerSet(const std::vector<std::string>& labels, const TimeBase& 
   const int n = static_cast<int>(labels.size());
   set.residual_m = Eigen::MatrixXd::Constant(num_frames, n, std::numeric_limits<double>::quiet_NaN());
   set.camera_mask = Eigen::Matrix<uint32_t, Eigen::Dynamic, Eigen::Dynamic>::Zero(num_frames, n);
+  return set;
+}
+
+namespace {
+
+std::filesystem::path QualityPath(const std::filesystem::path& stem) {
+  return stem.parent_path() / (stem.filename().string() + "_quality.ftraj");
+}
+
+}  // namespace
+
+void WriteMarkerSetBinary(const MarkerSet& set, const std::filesystem::path& stem) {
+  set.Check();
+  std::vector<std::string> names;
+  for (const std::string& label : set.labels) {
+    names.push_back(label + ".residual_m");
+    names.push_back(label + ".cameras");
+  }
+  Trajectory quality(set.positions.time_base(), names, set.num_frames());
+  for (int64_t f = 0; f < set.num_frames(); ++f) {
+    for (int m = 0; m < set.num_markers(); ++m) {
+      quality.Set(f, 2 * m, set.residual_m(f, m));
+      quality.Set(f, 2 * m + 1, set.IsValid(f, m) ? static_cast<double>(set.camera_mask(f, m)) : NAN);
+    }
+  }
+  WriteTrajectoryBinary(set.positions, stem.parent_path() / (stem.filename().string() + ".ftraj"));
+  WriteTrajectoryBinary(quality, QualityPath(stem));
+}
+
+MarkerSet ReadMarkerSetBinary(const std::filesystem::path& stem) {
+  const std::filesystem::path path = stem.parent_path() / (stem.filename().string() + ".ftraj");
+  Trajectory positions = ReadTrajectoryBinary(path);
+  std::vector<std::string> labels;
+  for (int c = 0; c < positions.num_channels(); c += 3) {
+    const std::string& name = positions.channel_names()[c];
+    const std::string label = name.size() > 2 ? name.substr(0, name.size() - 2) : "";
+    if (c + 2 >= positions.num_channels() || name != label + ".x" || positions.channel_names()[c + 1] != label + ".y" ||
+        positions.channel_names()[c + 2] != label + ".z") {
+      throw Error(StrCat(path.string(), ": channel ", c, " (", name, "): expected <label>.x, .y, .z triples"));
+    }
+    labels.push_back(label);
+  }
+  MarkerSet set = MakeMarkerSet(labels, positions.time_base(), positions.num_frames());
+  set.positions = std::move(positions);
+  const std::filesystem::path quality_path = QualityPath(stem);
+  const Trajectory quality = ReadTrajectoryBinary(quality_path);
+  if (quality.num_frames() != set.num_frames() || quality.num_channels() != 2 * set.num_markers()) {
+    throw Error(StrCat(quality_path.string(), ": expected ", set.num_frames(), " frames of ", 2 * set.num_markers(),
+                       " channels to match ", path.string(), ", got ", quality.num_frames(), " of ",
+                       quality.num_channels()));
+  }
+  for (int64_t f = 0; f < set.num_frames(); ++f) {
+    for (int m = 0; m < set.num_markers(); ++m) {
+      set.residual_m(f, m) = quality.value(f, 2 * m);
+      const double cameras = quality.value(f, 2 * m + 1);
+      set.camera_mask(f, m) = std::isfinite(cameras) ? static_cast<uint32_t>(cameras) : 0u;
+    }
+  }
+  set.Check();
   return set;
 }
 

@@ -1,11 +1,11 @@
 #ifndef FACEWORK_CAPTURE_MARKER_SET_H_
 #define FACEWORK_CAPTURE_MARKER_SET_H_
 
+#include <Eigen/Core>
 #include <cstdint>
+#include <filesystem>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "core/time_base.h"
 #include "core/trajectory.h"
@@ -31,8 +31,8 @@ struct MarkerSet {
   std::vector<std::string> labels;
   std::vector<std::string> descriptions;  // one per label; may be empty strings
   Trajectory positions;
-  Eigen::MatrixXd residual_m;                                              // frames x markers
-  Eigen::Matrix<uint32_t, Eigen::Dynamic, Eigen::Dynamic> camera_mask;     // frames x markers
+  Eigen::MatrixXd residual_m;                                           // frames x markers
+  Eigen::Matrix<uint32_t, Eigen::Dynamic, Eigen::Dynamic> camera_mask;  // frames x markers
   // The file's first frame number (C3D header word 4 is 1-based); frame f of
   // positions is file frame first_frame + f. Trajectory time: positions'
   // time base.
@@ -47,8 +47,7 @@ struct MarkerSet {
   Eigen::Vector3d Position(int64_t frame, int marker) const;
   // Sets a measured position (with its residual and cameras), a filled one, or
   // a gap.
-  void SetMeasured(int64_t frame, int marker, const Eigen::Vector3d& position_m, double residual_m,
-                   uint32_t cameras);
+  void SetMeasured(int64_t frame, int marker, const Eigen::Vector3d& position_m, double residual_m, uint32_t cameras);
   void SetFilled(int64_t frame, int marker, const Eigen::Vector3d& position_m);
   void SetGap(int64_t frame, int marker);
 
@@ -59,6 +58,14 @@ struct MarkerSet {
 
 // An empty set (all gaps) of the given labels and frames.
 MarkerSet MakeMarkerSet(const std::vector<std::string>& labels, const TimeBase& time_base, int64_t num_frames);
+
+// The pipeline's own lossless store: <stem>.ftraj holds positions (with
+// their flags) and <stem>_quality.ftraj the channels "<label>.residual_m"
+// and "<label>.cameras" (the mask as a number; NaN where unknown). Labels are
+// the position channels' prefixes; descriptions are not kept. Errors name
+// the file and what disagrees.
+void WriteMarkerSetBinary(const MarkerSet& set, const std::filesystem::path& stem);
+MarkerSet ReadMarkerSetBinary(const std::filesystem::path& stem);
 
 // The channel names of positions for a list of labels.
 std::vector<std::string> MarkerChannelNames(const std::vector<std::string>& labels);

@@ -220,7 +220,7 @@ void ParseBeads(const JsonValue& root, Session* session) {
   const std::vector<std::string>& regions = BeadRegions();
   for (size_t i = 0; i < beads.ArraySize(); ++i) {
     const JsonValue b = beads.Element(i);
-    b.ExpectOnlyKeys({"id", "name", "colour", "region", "rigid"});
+    b.ExpectOnlyKeys({"id", "name", "colour", "region", "rigid", "nominal_m"});
     BeadSpec bead;
     bead.id = b.Member("id").Identifier();
     if (!ids.insert(bead.id).second) b.Member("id").Fail(StrCat("duplicate bead id ", Quote(bead.id)));
@@ -237,6 +237,13 @@ void ParseBeads(const JsonValue& root, Session* session) {
       region.Fail(StrCat("expected a face region (", Join(regions, ", "), "), ", region.Got()));
     }
     bead.rigid = b.FindMember("rigid") ? b.Member("rigid").Bool() : false;
+    if (b.FindMember("nominal_m")) {
+      const JsonValue nominal = b.Member("nominal_m");
+      if (nominal.ArraySize() != 3) nominal.Fail(StrCat("expected [x, y, z] in metres, ", nominal.Got()));
+      std::array<double, 3> xyz{};
+      for (size_t k = 0; k < 3; ++k) xyz[k] = nominal.Element(k).Number();
+      bead.nominal_m = xyz;
+    }
     session->beads.push_back(bead);
   }
 }
@@ -365,11 +372,13 @@ void WriteSession(const Session& session) {
   }
   j["beads"] = nlohmann::json::array();
   for (const BeadSpec& bead : session.beads) {
-    j["beads"].push_back({{"id", bead.id},
-                          {"name", bead.name},
-                          {"colour", bead.colour},
-                          {"region", bead.region},
-                          {"rigid", bead.rigid}});
+    nlohmann::json jb = {{"id", bead.id},
+                         {"name", bead.name},
+                         {"colour", bead.colour},
+                         {"region", bead.region},
+                         {"rigid", bead.rigid}};
+    if (bead.nominal_m) jb["nominal_m"] = *bead.nominal_m;
+    j["beads"].push_back(jb);
   }
   j["derived"] = session.derived;
   WriteFileAtomically(session.directory / "session.json", j.dump(2) + "\n");

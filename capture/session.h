@@ -80,6 +80,11 @@ struct BeadSpec {
   std::string colour;  // a palette colour name
   std::string region;  // one of kBeadRegions
   bool rigid = false;  // on a part of the head that does not deform (pose)
+  // Where the bead was meant to go on a generic head [m], in any head frame
+  // shared by all beads (the gluing chart). Optional; tracking registers
+  // these positions (similarity + colour) to the first frames' unlabelled
+  // 3-D points to label the beads. It needs only be right to a few mm.
+  std::optional<std::array<double, 3>> nominal_m;
 };
 
 // The face regions a bead may belong to.

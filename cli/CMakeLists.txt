@@ -1,8 +1,11 @@
 facework_add_library(cli
   SOURCES
     calibrate_command.cc
+    capture_commands.cc
     command.cc
+    export_command.cc
     check_command.cc
+    labels_command.cc
     progress_bar.cc
     run_command.cc
     synth_command.cc

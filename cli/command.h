@@ -1,7 +1,9 @@
 #ifndef FACEWORK_CLI_COMMAND_H_
 #define FACEWORK_CLI_COMMAND_H_
 
+#include <filesystem>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -9,6 +11,8 @@
 #include "core/job.h"
 
 namespace facework {
+
+struct Session;
 
 // The options every step takes, with the same meaning everywhere.
 struct CommonOptions {
@@ -45,10 +49,39 @@ void AddSynthCommands(CLI::App* app);
 void AddCheckCommand(CLI::App* app);
 void AddCalibrateCommand(CLI::App* app);
 void AddRunCommand(CLI::App* app);
+void AddLabelsCommands(CLI::App* app);  // labels convert, labels compare
+void AddExportCommands(CLI::App* app);  // export units
+void AddCaptureCommands(CLI::App* app);  // track, triangulate, fill, export
 
 // The steps, shared by their own command and `run`.
 void RunCheck(const CommonOptions& options);
 void RunCalibrate(const CommonOptions& options);
+void RunTrack(const CommonOptions& options, bool roi, bool truncate);
+void RunTriangulate(const CommonOptions& options);
+
+struct FillFlags {
+  int max_gap = 10;            // --max-gap: spline fill [frames]
+  int max_pattern_gap = 100;   // --max-pattern-gap [frames]
+  std::vector<std::string> patterns;  // --pattern TARGET:DONOR
+};
+void RunFill(const CommonOptions& options, const FillFlags& flags);
+
+struct ExportFlags {
+  std::string format = "c3d";  // --format c3d|trc|csv
+  std::string name;            // --name: file name (default beads.<format>)
+  bool raw = false;            // --raw: before gap filling
+};
+void RunExport(const CommonOptions& options, const ExportFlags& flags);
+// The `export` step, created on first use: by itself it writes the 3-D beads
+// (--format c3d|trc|csv); its subcommands export other things (`units`).
+CLI::App* ExportCommand(CLI::App* app);
+
+// Where a step writes: --out, or the session's derived folder.
+std::filesystem::path OutputDir(const CommonOptions& options, const Session& session);
+// The calibration a step reads: --out's calibration.json if there is one,
+// else the session's own calibration file, else derived/calibration.json
+// (an Error when none exists).
+std::filesystem::path CalibrationPath(const CommonOptions& options, const Session& session);
 
 }  // namespace facework
 

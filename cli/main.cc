@@ -25,7 +25,10 @@ int main(int argc, char** argv) {
   facework::AddSynthCommands(&app);
   facework::AddCheckCommand(&app);
   facework::AddCalibrateCommand(&app);
+  facework::AddCaptureCommands(&app);
   facework::AddRunCommand(&app);
+  facework::AddLabelsCommands(&app);
+  facework::AddExportCommands(&app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -43,6 +43,7 @@ enum SeedStream : uint64_t {
   kStreamBoardNoise,
   kStreamAudio,
   kStreamTiming,
+  kStreamNominal,
 };
 
 // One camera's video output: a video file or an image sequence.
@@ -121,6 +122,10 @@ void SessionSynthOptions::Check() const {
   }
   if (audio_rate_hz < 8000 || audio_rate_hz > 96000) {
     throw Error(StrCat("session: audio rate must be in [8000, 96000] Hz, got ", audio_rate_hz));
+  }
+  if (!(nominal_scale > 0.5 && nominal_scale < 2.0 && nominal_jitter_m >= 0 && nominal_jitter_m < 0.01)) {
+    throw Error(StrCat("session: nominal scale must be in (0.5, 2) and jitter in [0, 0.01) m, got ", nominal_scale,
+                       " and ", nominal_jitter_m));
   }
   if (!(head_motion_scale >= 0 && head_motion_scale <= 5)) {
     throw Error(StrCat("session: head motion scale must be in [0, 5], got ", head_motion_scale));
@@ -348,7 +353,16 @@ SessionSynthSummary GenerateSession(const fs::path& out, const SessionSynthOptio
     session.cameras.push_back(sc);
   }
   session.palette = palette;
-  for (const VirtualBead& b : speaker.beads()) session.beads.push_back({b.id, b.name, b.colour, b.region, b.rigid});
+  Rng nominal_rng(DeriveSeed(seed, kStreamNominal));
+  for (const VirtualBead& b : speaker.beads()) {
+    BeadSpec spec{b.id, b.name, b.colour, b.region, b.rigid, std::nullopt};
+    std::array<double, 3> nominal{};
+    for (int a = 0; a < 3; ++a) {
+      nominal[a] = options.nominal_scale * b.rest_centre[a] + options.nominal_jitter_m * nominal_rng.Normal();
+    }
+    spec.nominal_m = nominal;
+    session.beads.push_back(spec);
+  }
   // Ground truth, apart.
   Calibration calibration;
   for (const Camera& camera : cameras) calibration.cameras.push_back({camera, std::nullopt, {}});

@@ -35,6 +35,12 @@ struct SessionSynthOptions {
   bool espeak = true;
   int audio_rate_hz = 16000;      // for the formant synthesiser alone
   double head_motion_scale = 1.0; // 0 for a still head
+  // The gluing chart written as each bead's nominal_m: the true rest centres
+  // scaled about the head origin (a generic head is not this speaker's) and
+  // moved by an isotropic Gaussian placement error per bead (hands are not
+  // exact), so that labelling is tested on a chart that is only roughly right.
+  double nominal_scale = 1.06;
+  double nominal_jitter_m = 0.0015;
   int threads = 0;                // 0: all cores; results do not depend on it
   void Check() const;
 };

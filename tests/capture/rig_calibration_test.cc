@@ -109,6 +109,15 @@ TEST(CalibrateRig, InvalidInput) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("\"cam2\""), std::string::npos) << e.what();
   }
+  // A camera that never saw the board.
+  std::vector<CameraViews> blind = views;
+  blind[1].observations.clear();
+  try {
+    CalibrateRig(board, blind, RigCalibrationOptions{}, NullJob());
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("\"cam1\""), std::string::npos) << e.what();
+  }
   EXPECT_THROW(CalibrateRig(board, {}, RigCalibrationOptions{}, NullJob()), Error);
 }
 

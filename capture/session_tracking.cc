@@ -1,0 +1,265 @@
+#include "capture/session_tracking.h"
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <sstream>
+
+#include "capture/media_reader.h"
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/parallel.h"
+#include "core/strings.h"
+#include "core/trajectory_io.h"
+
+namespace fs = std::filesystem;
+
+namespace facework {
+namespace {
+
+std::string SessionFile(const Session& session) { return (session.directory / "session.json").string(); }
+
+std::vector<TrackedBeadSpec> TrackedBeads(const Session& session) {
+  std::vector<TrackedBeadSpec> beads;
+  for (size_t b = 0; b < session.beads.size(); ++b) {
+    const BeadSpec& spec = session.beads[b];
+    if (!spec.nominal_m) {
+      throw Error(StrCat(SessionFile(session), ": /beads/", b, " (", spec.id,
+                         "): tracking needs \"nominal_m\" for every bead (the gluing chart that labels them)"));
+    }
+    TrackedBeadSpec t;
+    for (size_t p = 0; p < session.palette.size(); ++p) {
+      if (session.palette[p].name == spec.colour) t.colour = static_cast<int>(p);
+    }
+    t.rigid = spec.rigid;
+    t.chart_m = Eigen::Vector3d((*spec.nominal_m)[0], (*spec.nominal_m)[1], (*spec.nominal_m)[2]);
+    beads.push_back(t);
+  }
+  return beads;
+}
+
+int64_t CommonFrameCount(const Session& session, const std::vector<std::unique_ptr<FrameReader>>& readers,
+                         bool truncate) {
+  int64_t shortest = readers[0]->num_frames(), longest = shortest;
+  for (const auto& r : readers) {
+    shortest = std::min(shortest, r->num_frames());
+    longest = std::max(longest, r->num_frames());
+  }
+  if (shortest != longest && !truncate) {
+    std::vector<std::string> counts;
+    for (size_t c = 0; c < readers.size(); ++c) {
+      counts.push_back(StrCat(session.cameras[c].id, ": ", readers[c]->num_frames()));
+    }
+    throw Error(StrCat(SessionFile(session), ": cameras have different frame counts (", Join(counts, ", "),
+                       "); expected synchronised footage of equal length, or choose to track only the common "
+                       "frames (--truncate-to-shortest)"));
+  }
+  const SessionCamera& first = session.cameras[0];
+  for (const SessionCamera& c : session.cameras) {
+    if (c.fps != first.fps || std::abs(c.time_offset_s - first.time_offset_s) > 0.5 / first.fps) {
+      throw Error(StrCat(SessionFile(session), ": camera ", c.id, " runs at ", c.fps, " fps from ", c.time_offset_s,
+                         " s but ", first.id, " at ", first.fps, " fps from ", first.time_offset_s,
+                         " s; tracking expects hardware-synchronised cameras (same rate and clock)"));
+    }
+  }
+  return shortest;
+}
+
+const char* KindName(TrackingEvent::Kind kind) {
+  return kind == TrackingEvent::Kind::kAmbiguous ? "ambiguous" : "rejected_view";
+}
+
+}  // namespace
+
+void TrackSessionOptions::Check() const {
+  detector.Check();
+  tracker.Check();
+  if (colour_learning_frames < 1) throw Error("tracking: colour_learning_frames must be >= 1");
+  if (batch_frames < 1) throw Error("tracking: batch_frames must be >= 1");
+  if (roi_refresh_frames < 1) throw Error("tracking: roi_refresh_frames must be >= 1");
+  if (!(roi_margin_px >= 0)) throw Error("tracking: roi_margin_px must be >= 0");
+}
+
+std::vector<std::string> TrackChannelNames(const std::vector<std::string>& bead_ids) {
+  std::vector<std::string> names;
+  for (const std::string& id : bead_ids) {
+    for (const char* axis : {".u", ".v", ".q"}) names.push_back(id + axis);
+  }
+  return names;
+}
+
+std::vector<Camera> SessionCameras(const Session& session, const Calibration& calibration,
+                                   const std::string& calibration_name) {
+  std::vector<Camera> cameras;
+  for (const SessionCamera& c : session.cameras) {
+    const CameraCalibration* found = calibration.Find(c.id);
+    if (!found) {
+      throw Error(StrCat(calibration_name, ": no camera \"", c.id, "\"; expected every camera of ",
+                         SessionFile(session), " (run `facework calibrate`)"));
+    }
+    cameras.push_back(found->camera);
+  }
+  return cameras;
+}
+
+SessionTracks TrackSession(const Session& session, const Calibration& calibration, const TrackSessionOptions& options,
+                           JobControl& job) {
+  options.Check();
+  const std::vector<Camera> cameras = SessionCameras(session, calibration, "calibration");
+  const std::vector<TrackedBeadSpec> beads = TrackedBeads(session);
+  const int num_cameras = static_cast<int>(session.cameras.size());
+  std::vector<std::unique_ptr<FrameReader>> readers;
+  for (const SessionCamera& c : session.cameras) {
+    readers.push_back(std::make_unique<FrameReader>(session, c.footage, StrCat("camera ", c.id), c.width, c.height));
+  }
+  const int64_t num_frames = CommonFrameCount(session, readers, options.truncate_to_shortest);
+
+  // Each camera's colour model from its first frames (a reader of its own,
+  // since videos read forwards only).
+  std::vector<BeadDetector> detectors;
+  for (int c = 0; c < num_cameras; ++c) {
+    FrameReader learner(session, session.cameras[c].footage, StrCat("camera ", session.cameras[c].id),
+                        session.cameras[c].width, session.cameras[c].height);
+    std::vector<cv::Mat> frames;
+    for (int64_t f = 0; f < std::min<int64_t>(options.colour_learning_frames, num_frames); ++f) {
+      frames.push_back(learner.Read(f));
+    }
+    BeadColourModel model = BeadColourModel::FromPalette(session.palette);
+    model.Learn(frames, options.detector.min_chroma);
+    detectors.emplace_back(model, options.detector);
+  }
+
+  SessionTracks out;
+  std::vector<std::string> ids;
+  for (const BeadSpec& b : session.beads) ids.push_back(b.id);
+  for (const SessionCamera& c : session.cameras) {
+    out.camera_ids.push_back(c.id);
+    out.tracks.emplace_back(TimeBase(c.fps, c.time_offset_s), TrackChannelNames(ids), num_frames);
+  }
+  BeadTracker tracker(cameras, beads, options.tracker);
+  const int threads = ResolveNumThreads(options.threads);
+  const auto record = [&](int64_t f, const std::vector<std::vector<BeadDetection>>& found) {
+    const FrameLabels labels = tracker.Track(f, found);
+    if (labels.labelled && out.first_labelled_frame < 0) out.first_labelled_frame = f;
+    for (int c = 0; c < num_cameras; ++c) {
+      out.detections += static_cast<int64_t>(found[c].size());
+      for (size_t b = 0; b < beads.size(); ++b) {
+        const int d = labels.labels[c][b];
+        if (d < 0) continue;
+        ++out.labelled_observations;
+        out.tracks[c].Set(f, 3 * static_cast<int>(b), found[c][d].centre_px.x());
+        out.tracks[c].Set(f, 3 * static_cast<int>(b) + 1, found[c][d].centre_px.y());
+        out.tracks[c].Set(f, 3 * static_cast<int>(b) + 2, found[c][d].confidence);
+      }
+    }
+    job.Advance(num_cameras);
+  };
+
+  job.Begin("tracking the beads", num_frames * num_cameras);
+  if (!options.roi) {
+    const int64_t batch = options.batch_frames;
+    for (int64_t first = 0; first < num_frames; first += batch) {
+      job.ThrowIfCancelled();
+      const int64_t count = std::min(batch, num_frames - first);
+      std::vector<std::vector<cv::Mat>> images(num_cameras);
+      ParallelFor(0, num_cameras, threads, [&](int64_t c) {
+        for (int64_t f = first; f < first + count; ++f) images[c].push_back(readers[c]->Read(f));
+      });
+      std::vector<std::vector<std::vector<BeadDetection>>> found(count,
+                                                                 std::vector<std::vector<BeadDetection>>(num_cameras));
+      ParallelFor(0, count * num_cameras, threads, [&](int64_t k) {
+        const int64_t i = k / num_cameras;
+        const int c = static_cast<int>(k % num_cameras);
+        found[i][c] = detectors[c].Detect(images[c][i]);
+      });
+      for (int64_t i = 0; i < count; ++i) record(first + i, found[i]);
+    }
+  } else {
+    for (int64_t f = 0; f < num_frames; ++f) {
+      job.ThrowIfCancelled();
+      const bool full = !tracker.labelled() || f % options.roi_refresh_frames == 0;
+      const std::vector<std::vector<cv::Rect>> rois = tracker.PredictRois(options.roi_margin_px);
+      std::vector<std::vector<BeadDetection>> found(num_cameras);
+      ParallelFor(0, num_cameras, threads, [&](int64_t c) {
+        const cv::Mat image = readers[c]->Read(f);
+        found[c] = full ? detectors[c].Detect(image) : detectors[c].DetectInRois(image, rois[c]);
+      });
+      record(f, found);
+    }
+  }
+  out.events = tracker.events();
+  return out;
+}
+
+void WriteSessionTracks(const Session& session, const SessionTracks& tracks, const fs::path& folder) {
+  CreateFolders(folder);
+  for (size_t c = 0; c < tracks.tracks.size(); ++c) {
+    WriteTrajectoryBinary(tracks.tracks[c], folder / (tracks.camera_ids[c] + ".ftraj"), ValuePrecision::kFloat32);
+  }
+  std::ostringstream csv;
+  csv << "kind,frame,camera,bead,rival\n";
+  for (const TrackingEvent& e : tracks.events) {
+    csv << KindName(e.kind) << ',' << e.frame << ',' << tracks.camera_ids[e.camera] << ',' << session.beads[e.bead].id
+        << ',' << (e.other_bead >= 0 ? session.beads[e.other_bead].id : "") << '\n';
+  }
+  WriteFileAtomically(folder / "events.csv", csv.str());
+}
+
+std::vector<Trajectory> ReadSessionTracks(const Session& session, const fs::path& folder) {
+  std::vector<Trajectory> tracks;
+  for (const SessionCamera& c : session.cameras) {
+    const fs::path path = folder / (c.id + ".ftraj");
+    if (!fs::exists(path)) {
+      throw Error(StrCat(path.string(), ": no 2-D tracks for camera ", c.id, " (run `facework track`)"));
+    }
+    Trajectory t = ReadTrajectoryBinary(path);
+    for (const BeadSpec& b : session.beads) {
+      if (!t.FindChannel(b.id + ".u") || !t.FindChannel(b.id + ".v")) {
+        throw Error(StrCat(path.string(), ": no channels ", b.id, ".u/.v; expected tracks of every bead of ",
+                           SessionFile(session)));
+      }
+    }
+    tracks.push_back(std::move(t));
+  }
+  return tracks;
+}
+
+MarkerSet TriangulateTracks(const Session& session, const Calibration& calibration,
+                            const std::vector<Trajectory>& tracks, const TriangulationOptions& options, int threads,
+                            JobControl& job) {
+  options.Check();
+  const std::vector<Camera> cameras = SessionCameras(session, calibration, "calibration");
+  FACEWORK_CHECK_EQ(tracks.size(), cameras.size());
+  int64_t num_frames = tracks[0].num_frames();
+  for (const Trajectory& t : tracks) num_frames = std::min(num_frames, t.num_frames());
+  std::vector<std::string> labels;
+  for (const BeadSpec& b : session.beads) labels.push_back(b.id);
+  MarkerSet set = MakeMarkerSet(labels, tracks[0].time_base(), num_frames);
+  for (size_t b = 0; b < session.beads.size(); ++b) set.descriptions[b] = session.beads[b].name;
+  // Channel indices per camera and bead.
+  std::vector<std::vector<std::pair<int, int>>> channel(tracks.size());
+  for (size_t c = 0; c < tracks.size(); ++c) {
+    for (const BeadSpec& b : session.beads) {
+      channel[c].emplace_back(tracks[c].ChannelIndex(b.id + ".u"), tracks[c].ChannelIndex(b.id + ".v"));
+    }
+  }
+  job.Begin("triangulating", num_frames);
+  ParallelFor(0, num_frames, ResolveNumThreads(threads), [&](int64_t f) {
+    job.ThrowIfCancelled();
+    for (size_t b = 0; b < session.beads.size(); ++b) {
+      std::vector<PointObservation> views;
+      for (size_t c = 0; c < tracks.size(); ++c) {
+        const auto [u, v] = channel[c][b];
+        if (tracks[c].IsValid(f, u) && tracks[c].IsValid(f, v)) {
+          views.push_back({static_cast<int>(c), Eigen::Vector2d(tracks[c].value(f, u), tracks[c].value(f, v))});
+        }
+      }
+      const std::optional<TriangulatedPoint> p = TriangulatePoint(cameras, views, options);
+      if (p) set.SetMeasured(f, static_cast<int>(b), p->position_m, p->ray_residual_m, p->inlier_mask);
+    }
+    job.Advance();
+  });
+  return set;
+}
+
+}  // namespace facework

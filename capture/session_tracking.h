@@ -1,0 +1,86 @@
+#ifndef FACEWORK_CAPTURE_SESSION_TRACKING_H_
+#define FACEWORK_CAPTURE_SESSION_TRACKING_H_
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "capture/bead_detector.h"
+#include "capture/bead_tracker.h"
+#include "capture/calibration_io.h"
+#include "capture/marker_set.h"
+#include "capture/session.h"
+#include "capture/triangulation.h"
+#include "core/job.h"
+#include "core/trajectory.h"
+
+namespace facework {
+
+struct TrackSessionOptions {
+  BeadDetectorOptions detector;
+  BeadTrackerOptions tracker;
+  // Frames per camera whose chromatic pixels teach the colour model.
+  int colour_learning_frames = 5;
+  // Frames read and detected together (in parallel over cameras and frames).
+  int batch_frames = 32;
+  // Detect only in windows around the tracker's predictions (after the
+  // initial labelling, and full frame every `roi_refresh_frames` frames so
+  // that beads entering the view are found): faster, frames then go one by
+  // one, in parallel over cameras only.
+  bool roi = false;
+  int roi_refresh_frames = 25;
+  double roi_margin_px = 6.0;
+  // Cameras with different frame counts are an error unless this is set:
+  // then only the frames every camera has are tracked.
+  bool truncate_to_shortest = false;
+  int threads = 0;  // 0: all cores; the result does not depend on it
+  void Check() const;
+};
+
+// Labelled 2-D bead tracks of one camera: channels "<bead>.u", "<bead>.v"
+// (pixels, OpenCV convention) and "<bead>.q" (the detection's confidence),
+// at the camera's frame rate. A gap (invalid samples) is a frame where the
+// bead was not seen or not trusted.
+std::vector<std::string> TrackChannelNames(const std::vector<std::string>& bead_ids);
+
+struct SessionTracks {
+  std::vector<std::string> camera_ids;
+  std::vector<Trajectory> tracks;  // per camera
+  std::vector<TrackingEvent> events;
+  int64_t first_labelled_frame = -1;  // -1: the labelling never started
+  int64_t detections = 0;             // over all cameras and frames
+  int64_t labelled_observations = 0;  // detections given a bead id
+};
+
+// Detects and labels the beads of every frame of every camera (BeadDetector,
+// then BeadTracker). Errors (facework::Error): a camera missing from the
+// calibration, unreadable footage, different frame counts (see
+// truncate_to_shortest) or frame rates or clock offsets between cameras.
+// Progress: one unit per frame of every camera; cancellable.
+SessionTracks TrackSession(const Session& session, const Calibration& calibration, const TrackSessionOptions& options,
+                           JobControl& job = NullJob());
+
+// derived/tracks/<camera>.ftraj and derived/tracks/events.csv (kind, frame,
+// camera, bead, rival).
+void WriteSessionTracks(const Session& session, const SessionTracks& tracks, const std::filesystem::path& folder);
+// Reads the tracks of every session camera from a folder; errors name the
+// missing file or the bead channel it lacks.
+std::vector<Trajectory> ReadSessionTracks(const Session& session, const std::filesystem::path& folder);
+
+// Triangulates every bead of every frame from labelled 2-D tracks (the
+// cameras in session order, their calibration found by id). Parallel over
+// frames, deterministic. Residual: the RMS ray distance [m]; camera mask:
+// the inlier views.
+MarkerSet TriangulateTracks(const Session& session, const Calibration& calibration,
+                            const std::vector<Trajectory>& tracks, const TriangulationOptions& options, int threads = 0,
+                            JobControl& job = NullJob());
+
+// The cameras of a session in session order, from a calibration; an Error
+// names the first camera the calibration lacks.
+std::vector<Camera> SessionCameras(const Session& session, const Calibration& calibration,
+                                   const std::string& calibration_name);
+
+}  // namespace facework
+
+#endif  // FACEWORK_CAPTURE_SESSION_TRACKING_H_

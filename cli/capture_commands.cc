@@ -1,0 +1,213 @@
+// facework track / triangulate / fill / export: labelled 2-D bead tracks, 3-D
+// beads, gap filling and marker files.
+#include <cmath>
+#include <filesystem>
+#include <memory>
+
+#include "capture/calibration_io.h"
+#include "capture/gap_filling.h"
+#include "capture/marker_io.h"
+#include "capture/marker_set.h"
+#include "capture/session.h"
+#include "capture/session_tracking.h"
+#include "cli/command.h"
+#include "core/error.h"
+#include "core/strings.h"
+
+namespace fs = std::filesystem;
+
+namespace facework {
+namespace {
+
+double Rounded(double x, int digits) {
+  const double scale = std::pow(10.0, digits);
+  return std::round(x * scale) / scale;
+}
+
+struct TrackFlags {
+  bool roi = false;
+  bool truncate = false;
+};
+
+}  // namespace
+
+fs::path CalibrationPath(const CommonOptions& options, const Session& session) {
+  if (!options.out.empty() && fs::exists(fs::path(options.out) / "calibration.json")) {
+    return fs::path(options.out) / "calibration.json";
+  }
+  if (session.calibration.file) return session.Resolve(*session.calibration.file);
+  const fs::path derived = session.DerivedDir() / "calibration.json";
+  if (!fs::exists(derived)) {
+    throw Error(StrCat(derived.string(), ": no calibration; expected the output of `facework calibrate`"));
+  }
+  return derived;
+}
+
+void RunTrack(const CommonOptions& options, bool roi, bool truncate) {
+  const Session session = LoadSession(options.session);
+  const Calibration calibration = ReadCalibration(CalibrationPath(options, session));
+  TrackSessionOptions track;
+  track.threads = options.threads;
+  track.roi = roi;
+  track.truncate_to_shortest = truncate;
+  StepJob step(options);
+  const SessionTracks tracks = TrackSession(session, calibration, track, step.job());
+  step.Finish();
+  const fs::path folder = OutputDir(options, session) / "tracks";
+  WriteSessionTracks(session, tracks, folder);
+  int64_t ambiguous = 0;
+  for (const TrackingEvent& e : tracks.events) ambiguous += e.kind == TrackingEvent::Kind::kAmbiguous;
+  Say(options,
+      StrCat("track: ", tracks.labelled_observations, " of ", tracks.detections, " detections labelled, from frame ",
+             tracks.first_labelled_frame, "; ", ambiguous, " likely swaps and ", tracks.events.size() - ambiguous,
+             " rejected views reported -> ", folder.string()));
+}
+
+void RunTriangulate(const CommonOptions& options) {
+  const Session session = LoadSession(options.session);
+  const Calibration calibration = ReadCalibration(CalibrationPath(options, session));
+  const fs::path out = OutputDir(options, session);
+  const std::vector<Trajectory> tracks = ReadSessionTracks(session, out / "tracks");
+  StepJob step(options);
+  const MarkerSet set =
+      TriangulateTracks(session, calibration, tracks, TriangulationOptions{}, options.threads, step.job());
+  step.Finish();
+  WriteMarkerSetBinary(set, out / "beads_3d");
+  int64_t valid = 0;
+  double sum_cameras = 0.0;
+  for (int64_t f = 0; f < set.num_frames(); ++f) {
+    for (int m = 0; m < set.num_markers(); ++m) {
+      if (!set.IsValid(f, m)) continue;
+      ++valid;
+      sum_cameras += __builtin_popcount(set.camera_mask(f, m));
+    }
+  }
+  Say(options, StrCat("triangulate: ", valid, " of ", set.num_frames() * set.num_markers(), " bead-frames (",
+                      Rounded(100.0 * valid / std::max<int64_t>(1, set.num_frames() * set.num_markers()), 1), " %), ",
+                      Rounded(sum_cameras / std::max<int64_t>(1, valid), 2), " cameras on average -> ",
+                      (out / "beads_3d.ftraj").string()));
+}
+
+void RunFill(const CommonOptions& options, const FillFlags& flags) {
+  const Session session = LoadSession(options.session);
+  const fs::path out = OutputDir(options, session);
+  MarkerSet set = ReadMarkerSetBinary(out / "beads_3d");
+  int64_t gaps_before = 0;
+  for (int64_t f = 0; f < set.num_frames(); ++f) {
+    for (int m = 0; m < set.num_markers(); ++m) gaps_before += !set.IsValid(f, m);
+  }
+  // Pattern fills first (the user named them), then the head's rigid body,
+  // then splines for what short gaps remain.
+  int64_t pattern = 0;
+  for (const std::string& pair : flags.patterns) {
+    const size_t colon = pair.find(':');
+    const int target = colon == std::string::npos ? -1 : set.FindMarker(pair.substr(0, colon));
+    const int donor = colon == std::string::npos ? -1 : set.FindMarker(pair.substr(colon + 1));
+    if (target < 0 || donor < 0) {
+      throw Error(StrCat("--pattern ", Quote(pair), ": expected TARGET:DONOR, two bead ids of ",
+                         (out / "beads_3d.ftraj").string()));
+    }
+    pattern += FillGapsPattern(target, donor, flags.max_pattern_gap, &set);
+  }
+  std::vector<int> rigid;
+  for (const BeadSpec& b : session.beads) {
+    if (b.rigid && set.FindMarker(b.id) >= 0) rigid.push_back(set.FindMarker(b.id));
+  }
+  RigidFillOptions rigid_options;
+  const int64_t by_body = rigid.size() >= 4 ? FillGapsRigid(rigid_options, rigid, &set) : 0;
+  SplineFillOptions spline;
+  spline.max_gap_frames = flags.max_gap;
+  const int64_t by_spline = FillGapsSpline(spline, &set);
+  WriteMarkerSetBinary(set, out / "beads_3d_filled");
+  Say(options, StrCat("fill: ", gaps_before, " gaps; filled ", by_spline, " by spline (<= ", flags.max_gap,
+                      " frames), ", by_body, " by the head's rigid body, ", pattern, " by pattern -> ",
+                      (out / "beads_3d_filled.ftraj").string()));
+}
+
+void RunExport(const CommonOptions& options, const ExportFlags& flags) {
+  const Session session = LoadSession(options.session);
+  const fs::path out = OutputDir(options, session);
+  const std::string stem = flags.raw ? "beads_3d" : "beads_3d_filled";
+  if (!fs::exists(out / (stem + ".ftraj"))) {
+    throw Error(StrCat((out / (stem + ".ftraj")).string(), ": not found; expected the output of `facework ",
+                       flags.raw ? "triangulate" : "fill", "`"));
+  }
+  MarkerSet set = ReadMarkerSetBinary(out / stem);
+  for (int m = 0; m < set.num_markers(); ++m) {
+    const int b = session.BeadIndex(set.labels[m]);
+    if (b >= 0) set.descriptions[m] = session.beads[b].name;
+  }
+  const fs::path path = out / (flags.name.empty() ? "beads." + flags.format : flags.name);
+  WriteMarkers(set, path);
+  Say(options, StrCat("export: ", set.num_markers(), " beads x ", set.num_frames(), " frames -> ", path.string()));
+}
+
+CLI::App* ExportCommand(CLI::App* app) {
+  for (CLI::App* sub : app->get_subcommands({})) {
+    if (sub->get_name() == "export") return sub;
+  }
+  CLI::App* exporter = app->add_subcommand(
+      "export",
+      "Export derived data: by itself the 3-D beads as C3D, TRC or CSV (filled samples stay marked); "
+      "`export units` the unit inventory for concatenative synthesis");
+  exporter->require_subcommand(0, 1);
+  return exporter;
+}
+
+void AddCaptureCommands(CLI::App* app) {
+  {
+    auto options = std::make_shared<CommonOptions>();
+    auto flags = std::make_shared<TrackFlags>();
+    CLI::App* track = app->add_subcommand(
+        "track", "Detect the beads in every frame of every camera and label them over time (2-D tracks)");
+    AddCommonOptions(track, options.get(), true);
+    track->add_flag("--roi", flags->roi, "Detect in windows around the predicted beads (faster)");
+    track->add_flag("--truncate-to-shortest", flags->truncate,
+                    "Cameras of different lengths: track only the frames they all have");
+    track->callback([options, flags]() { RunTrack(*options, flags->roi, flags->truncate); });
+  }
+  {
+    auto options = std::make_shared<CommonOptions>();
+    CLI::App* triangulate = app->add_subcommand(
+        "triangulate", "3-D beads from the 2-D tracks: DLT, Gauss-Newton refinement, view selection");
+    AddCommonOptions(triangulate, options.get(), true);
+    triangulate->callback([options]() { RunTriangulate(*options); });
+  }
+  {
+    auto options = std::make_shared<CommonOptions>();
+    auto flags = std::make_shared<FillFlags>();
+    CLI::App* fill = app->add_subcommand(
+        "fill", "Fill gaps in the 3-D beads: pattern (named donors), rigid body (head beads), spline (short gaps)");
+    AddCommonOptions(fill, options.get(), true);
+    fill->add_option("--max-gap", flags->max_gap, "Longest gap filled by spline [frames]")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 100000));
+    fill->add_option("--pattern", flags->patterns, "TARGET:DONOR: fill TARGET's gaps from DONOR's motion");
+    fill->add_option("--max-pattern-gap", flags->max_pattern_gap, "Longest gap filled by pattern [frames]")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 1000000));
+    fill->callback([options, flags]() { RunFill(*options, *flags); });
+  }
+  {
+    auto options = std::make_shared<CommonOptions>();
+    auto flags = std::make_shared<ExportFlags>();
+    CLI::App* exporter = ExportCommand(app);
+    AddCommonOptions(exporter, options.get(), true);
+    // --session is required for `export` alone, not for `export units`.
+    CLI::Option* session = exporter->get_option("--session");
+    session->required(false);
+    exporter->parse_complete_callback([exporter, session]() {
+      if (exporter->get_subcommands().empty() && session->count() == 0) throw CLI::RequiredError("--session");
+    });
+    exporter->add_option("--format", flags->format, "c3d, trc or csv")
+        ->capture_default_str()
+        ->check(CLI::IsMember({"c3d", "trc", "csv"}));
+    exporter->add_option("--name", flags->name, "File name in the output folder (default beads.<format>)");
+    exporter->add_flag("--raw", flags->raw, "Export the triangulated beads before gap filling");
+    exporter->callback([exporter, options, flags]() {
+      if (exporter->get_subcommands().empty()) RunExport(*options, *flags);
+    });
+  }
+}
+
+}  // namespace facework

@@ -1,0 +1,164 @@
+// Tracking and triangulation on a small virtual-speaker session, against its
+// ground truth (which the tracker never sees).
+#include "capture/session_tracking.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/trajectory_io.h"
+#include "samples/session_generator.h"
+
+namespace facework {
+namespace {
+namespace fs = std::filesystem;
+
+const fs::path& Generated() {
+  static const fs::path dir = [] {
+    const fs::path d = fs::temp_directory_path() / ("facework_tracking_" + std::to_string(::getpid()));
+    fs::remove_all(d);
+    SessionSynthOptions o;
+    o.num_utterances = 1;
+    o.rig.num_cameras = 3;
+    o.board_poses = 4;  // the true calibration is used here
+    o.seed = 23;
+    o.utterance.min_words = 2;
+    o.utterance.max_words = 3;
+    GenerateSession(d, o, NullJob());
+    return d;
+  }();
+  return dir;
+}
+
+Calibration TrueCalibration() { return ReadCalibration(Generated() / "ground_truth" / "calibration.json"); }
+
+std::vector<Trajectory> TrueProjections(const Session& session) {
+  std::vector<Trajectory> truth;
+  for (const SessionCamera& c : session.cameras) {
+    truth.push_back(ReadTrajectory(Generated() / "ground_truth" / "projections" / (c.id + ".ftraj")));
+  }
+  return truth;
+}
+
+TEST(SessionTrackingTest, LabelsWithoutIdentityErrorsAndTriangulatesToTheTruth) {
+  const Session session = LoadSession(Generated());
+  TrackSessionOptions options;
+  options.threads = 2;
+  const SessionTracks tracks = TrackSession(session, TrueCalibration(), options);
+  EXPECT_EQ(tracks.first_labelled_frame, 0);
+  const std::vector<Trajectory> truth = TrueProjections(session);
+  const int num_beads = static_cast<int>(session.beads.size());
+  int64_t labelled = 0, wrong = 0, visible = 0, right = 0;
+  for (size_t c = 0; c < truth.size(); ++c) {
+    for (int64_t f = 0; f < truth[c].num_frames(); ++f) {
+      for (int b = 0; b < num_beads; ++b) {
+        visible += truth[c].value(f, 3 * b + 2) >= 0.5;
+        if (!tracks.tracks[c].IsValid(f, 3 * b)) continue;
+        ++labelled;
+        const Eigen::Vector2d p(tracks.tracks[c].value(f, 3 * b), tracks.tracks[c].value(f, 3 * b + 1));
+        const Eigen::Vector2d own(truth[c].value(f, 3 * b), truth[c].value(f, 3 * b + 1));
+        if ((p - own).norm() <= 2.0) {
+          ++right;
+          continue;
+        }
+        for (int k = 0; k < num_beads; ++k) {
+          const Eigen::Vector2d other(truth[c].value(f, 3 * k), truth[c].value(f, 3 * k + 1));
+          if (k != b && session.beads[k].colour == session.beads[b].colour && (p - other).norm() < (p - own).norm() &&
+              (p - other).norm() <= 2.0) {
+            ++wrong;
+            break;
+          }
+        }
+      }
+    }
+  }
+  EXPECT_LE(wrong, labelled / 1000) << wrong << " identity errors in " << labelled;
+  EXPECT_GT(right, 0.85 * visible);
+
+  const MarkerSet points = TriangulateTracks(session, TrueCalibration(), tracks.tracks, {}, 2);
+  const Trajectory world = ReadTrajectory(Generated() / "ground_truth" / "beads_world.ftraj");
+  std::vector<double> errors;
+  for (int64_t f = 0; f < points.num_frames(); ++f) {
+    for (int b = 0; b < num_beads; ++b) {
+      if (!points.IsValid(f, b)) continue;
+      const Eigen::Vector3d x(world.value(f, 3 * b), world.value(f, 3 * b + 1), world.value(f, 3 * b + 2));
+      errors.push_back((points.Position(f, b) - x).norm());
+      EXPECT_GE(__builtin_popcount(points.camera_mask(f, b)), 2);
+    }
+  }
+  ASSERT_GT(errors.size(), 0.8 * points.num_frames() * num_beads);
+  std::sort(errors.begin(), errors.end());
+  EXPECT_LT(errors[errors.size() / 2], 0.25e-3);
+
+  // Written and read back, the tracks triangulate the same.
+  const fs::path folder = Generated() / "derived" / "tracks";
+  WriteSessionTracks(session, tracks, folder);
+  EXPECT_TRUE(fs::exists(folder / "events.csv"));
+  const MarkerSet again = TriangulateTracks(session, TrueCalibration(), ReadSessionTracks(session, folder), {}, 1);
+  EXPECT_EQ(again.positions.flag_matrix(), points.positions.flag_matrix());
+  WriteMarkerSetBinary(points, Generated() / "derived" / "beads_3d");
+  const MarkerSet read = ReadMarkerSetBinary(Generated() / "derived" / "beads_3d");
+  EXPECT_EQ(read.positions, points.positions);
+  EXPECT_EQ(read.camera_mask, points.camera_mask);
+}
+
+TEST(SessionTrackingTest, SameResultForAnyThreadCountAndInRoiMode) {
+  const Session session = LoadSession(Generated());
+  TrackSessionOptions one, two;
+  one.threads = 1;
+  two.threads = 2;
+  two.batch_frames = 7;
+  const SessionTracks a = TrackSession(session, TrueCalibration(), one);
+  const SessionTracks b = TrackSession(session, TrueCalibration(), two);
+  for (size_t c = 0; c < a.tracks.size(); ++c) EXPECT_TRUE(a.tracks[c] == b.tracks[c]) << "camera " << c;
+  TrackSessionOptions roi = two;
+  roi.roi = true;
+  const SessionTracks r = TrackSession(session, TrueCalibration(), roi);
+  // Windows find what the full frame finds around the predictions.
+  EXPECT_GT(r.labelled_observations, 0.98 * a.labelled_observations);
+}
+
+TEST(SessionTrackingTest, BadInputIsNamed) {
+  Session session = LoadSession(Generated());
+  // A camera the calibration lacks.
+  Calibration partial = TrueCalibration();
+  partial.cameras.pop_back();
+  try {
+    TrackSession(session, partial, {});
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("no camera \"" + session.cameras.back().id + "\""), std::string::npos)
+        << e.what();
+  }
+  // Cameras of different lengths.
+  Session shorter = session;
+  shorter.cameras[1].footage.num_frames -= 3;
+  try {
+    TrackSession(shorter, TrueCalibration(), {});
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("different frame counts"), std::string::npos) << e.what();
+  }
+  TrackSessionOptions truncate;
+  truncate.truncate_to_shortest = true;
+  EXPECT_EQ(TrackSession(shorter, TrueCalibration(), truncate).tracks[0].num_frames(),
+            shorter.cameras[1].footage.num_frames);
+  // A bead without a chart position.
+  Session no_chart = session;
+  no_chart.beads[4].nominal_m.reset();
+  try {
+    TrackSession(no_chart, TrueCalibration(), {});
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("/beads/4"), std::string::npos) << e.what();
+  }
+  // Missing tracks.
+  EXPECT_THROW(ReadSessionTracks(session, Generated() / "nowhere"), Error);
+}
+
+}  // namespace
+}  // namespace facework
