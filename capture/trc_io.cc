@@ -21,16 +21,10 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-bool ParseDouble(std::string_view text, double* value) {
-  text = Trim(text);
-  if (text.empty()) return false;
-  if (text.front() == '+') text.remove_prefix(1);
-  const char* end = text.data() + text.size();
-  const auto result = std::from_chars(text.data(), end, *value);
-  return result.ec == std::errc() && result.ptr == end;
-}
-
-bool ParseInteger(std::string_view text, int64_t* value) {
+// Reads all of text, less surrounding spaces and a leading '+', as a number
+// (double or integer); false if anything is left over or out of range.
+template <typename T>
+bool ParseNumber(std::string_view text, T* value) {
   text = Trim(text);
   if (text.empty()) return false;
   if (text.front() == '+') text.remove_prefix(1);
@@ -109,22 +103,22 @@ MarkerSet ReadTrc(const fs::path& path) {
     return it->second;
   };
   double rate = 0;
-  if (!ParseDouble(value_of("DataRate"), &rate) || !std::isfinite(rate) || rate <= 0) {
+  if (!ParseNumber(value_of("DataRate"), &rate) || !std::isfinite(rate) || rate <= 0) {
     Fail(path, 3, StrCat("DataRate: expected a rate > 0 Hz, got ", Quote(value_of("DataRate"))));
   }
   int64_t num_frames = 0;
-  if (!ParseInteger(value_of("NumFrames"), &num_frames) || num_frames < 0) {
+  if (!ParseNumber(value_of("NumFrames"), &num_frames) || num_frames < 0) {
     Fail(path, 3, StrCat("NumFrames: expected an integer >= 0, got ", Quote(value_of("NumFrames"))));
   }
   int64_t num_markers = 0;
-  if (!ParseInteger(value_of("NumMarkers"), &num_markers) || num_markers < 0) {
+  if (!ParseNumber(value_of("NumMarkers"), &num_markers) || num_markers < 0) {
     Fail(path, 3, StrCat("NumMarkers: expected an integer >= 0, got ", Quote(value_of("NumMarkers"))));
   }
   const std::optional<double> units_per_metre = UnitsPerMetre(value_of("Units"));
   if (!units_per_metre) Fail(path, 3, StrCat("Units: expected mm, cm or m, got ", Quote(value_of("Units"))));
   int64_t orig_start_frame = 1;
   if (const auto it = header.find("OrigDataStartFrame"); it != header.end()) {
-    if (!ParseInteger(it->second, &orig_start_frame)) {
+    if (!ParseNumber(it->second, &orig_start_frame)) {
       Fail(path, 3, StrCat("OrigDataStartFrame: expected an integer, got ", Quote(it->second)));
     }
   }
@@ -166,14 +160,14 @@ MarkerSet ReadTrc(const fs::path& path) {
                   fields.size()));
     }
     int64_t frame_number = 0;
-    if (!ParseInteger(fields[0], &frame_number)) {
+    if (!ParseNumber(fields[0], &frame_number)) {
       Fail(path, line, StrCat("Frame#: expected an integer, got ", Quote(fields[0])));
     }
     if (!frame_numbers.empty() && frame_number != frame_numbers.back() + 1) {
       Fail(path, line, StrCat("Frame# ", frame_number, ", expected ", frame_numbers.back() + 1));
     }
     double time = 0;
-    if (!ParseDouble(fields[1], &time) || !std::isfinite(time)) {
+    if (!ParseNumber(fields[1], &time) || !std::isfinite(time)) {
       Fail(path, line, StrCat("Time: expected a number, got ", Quote(fields[1])));
     }
     frame_numbers.push_back(frame_number);
@@ -181,7 +175,7 @@ MarkerSet ReadTrc(const fs::path& path) {
     for (size_t i = 2; i < num_columns; ++i) {
       double value = kNaN;
       if (!Trim(fields[i]).empty() && !IsNaNText(fields[i])) {
-        if (!ParseDouble(fields[i], &value) || !std::isfinite(value)) {
+        if (!ParseNumber(fields[i], &value) || !std::isfinite(value)) {
           const size_t marker = (i - 2) / 3;
           Fail(path, line,
                StrCat("column ", i + 1, " (", "XYZ"[(i - 2) % 3], " of ", Quote(labels[marker]),

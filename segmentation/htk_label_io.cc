@@ -15,9 +15,7 @@
 namespace facework {
 namespace {
 
-bool IsHtkSpace(char c) {
-  return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\v' || c == '\f';
-}
+bool IsHtkSpace(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\v' || c == '\f'; }
 
 bool IsControl(char c) {
   const auto u = static_cast<unsigned char>(c);
@@ -86,8 +84,7 @@ class LineReader {
       ++pos_;
       if (c == '\\' && pos_ < line_.size()) {
         c = line_[pos_++];
-        if (c >= '0' && c <= '7' && pos_ + 1 < line_.size() && IsOctal(line_[pos_]) &&
-            IsOctal(line_[pos_ + 1])) {
+        if (c >= '0' && c <= '7' && pos_ + 1 < line_.size() && IsOctal(line_[pos_]) && IsOctal(line_[pos_ + 1])) {
           const int value = (c - '0') * 64 + (line_[pos_] - '0') * 8 + (line_[pos_ + 1] - '0');
           pos_ += 2;
           if (value > 255) Fail("an octal escape \\000 to \\377", StrCat("value ", value));
@@ -137,6 +134,54 @@ int64_t ParseUnits(const LineReader& reader, const std::string& field, const cha
   return value;
 }
 
+// Reads the label lines of one transcription in decoded text as HTK does:
+// blank lines are skipped and "///" ends it (an alternative follows). Each
+// line must be "<start> <end> <label> ..." in 100 ns units, start at the
+// previous line's end, and last at least one unit; on_line(start, end, label,
+// &reader) then reads the rest of the line from reader. Lines are numbered
+// from first_line for errors; mlf_header_got is what a "#!MLF!#" line gets
+// called; quoted_times_ok says whether times may be quoted.
+template <typename OnLine>
+void ForEachHtkLine(std::string_view decoded, const std::string& name_for_errors, int first_line,
+                    const char* mlf_header_got, bool quoted_times_ok, OnLine on_line) {
+  int64_t previous_end = 0;
+  bool any = false;
+  int line_number = first_line - 1;
+  size_t pos = 0;
+  while (pos < decoded.size()) {
+    const size_t eol = std::min(decoded.find('\n', pos), decoded.size());
+    const std::string_view line = decoded.substr(pos, eol - pos);
+    pos = eol + 1;
+    ++line_number;
+    const std::string_view trimmed = Trim(line);
+    if (trimmed.empty()) continue;
+    if (trimmed == "///") break;  // the next alternative transcription
+    LineReader reader(line, name_for_errors, line_number);
+    if (trimmed.substr(0, 7) == "#!MLF!#") reader.Fail("an HTK label file", mlf_header_got);
+    const std::optional<std::string> start_field = reader.NextField();
+    const bool start_quoted = reader.last_quoted();
+    const std::optional<std::string> end_field = reader.NextField();
+    const bool end_quoted = reader.last_quoted();
+    std::optional<std::string> label = reader.NextField();
+    if (!label || (!quoted_times_ok && (start_quoted || end_quoted))) {
+      reader.Fail("\"<start> <end> <label>\" with times in 100 ns units", Quote(trimmed));
+    }
+    const int64_t start = ParseUnits(reader, *start_field, "a start time");
+    const int64_t end = ParseUnits(reader, *end_field, "an end time");
+    if (any && start != previous_end) {
+      reader.Fail(StrCat("a start time = the previous line's end time ", previous_end),
+                  StrCat(start, start < previous_end ? " (overlapping labels)" : " (a gap between labels)"));
+    }
+    if (end <= start) {
+      reader.Fail(StrCat("an end time > the start time ", start),
+                  StrCat(end, end < start ? " (a negative duration)" : " (a zero duration)"));
+    }
+    on_line(start, end, std::move(*label), &reader);
+    previous_end = end;
+    any = true;
+  }
+}
+
 }  // namespace
 
 int64_t SecondsToHtkUnits(double seconds) {
@@ -149,9 +194,7 @@ int64_t SecondsToHtkUnits(double seconds) {
   return static_cast<int64_t>(std::llround(units));
 }
 
-double HtkUnitsToSeconds(int64_t units) {
-  return static_cast<double>(units) / kHtkUnitsPerSecond;
-}
+double HtkUnitsToSeconds(int64_t units) { return static_cast<double>(units) / kHtkUnitsPerSecond; }
 
 std::string FormatHtkLabel(const IntervalTier& tier) {
   tier.Check();
@@ -175,49 +218,18 @@ void WriteHtkLabel(const IntervalTier& tier, const std::filesystem::path& path) 
   WriteFileAtomically(path, text);
 }
 
-IntervalTier ParseHtkLabel(std::string_view text, const std::string& tier_name,
-                           const std::string& name_for_errors) {
+IntervalTier ParseHtkLabel(std::string_view text, const std::string& tier_name, const std::string& name_for_errors) {
   const std::string decoded = DecodeTextFile(text, name_for_errors);
   std::vector<Interval> intervals;
-  int64_t previous_end = 0;
-  int line_number = 0;
-  size_t pos = 0;
-  while (pos < decoded.size()) {
-    const size_t eol = std::min(decoded.find('\n', pos), decoded.size());
-    const std::string_view line = std::string_view(decoded).substr(pos, eol - pos);
-    pos = eol + 1;
-    ++line_number;
-    const std::string_view trimmed = Trim(line);
-    if (trimmed.empty()) continue;
-    if (trimmed == "///") break;  // the next alternative transcription
-    LineReader reader(line, name_for_errors, line_number);
-    if (trimmed.substr(0, 7) == "#!MLF!#") {
-      reader.Fail("an HTK label file", "a master label file (#!MLF!#), which is not supported");
+  // Fields after the label (a score, auxiliary labels) are ignored.
+  const auto on_line = [&](int64_t start, int64_t end, std::string label, LineReader* reader) {
+    if (!IsValidUtf8(label) || label.find('\0') != std::string::npos) {
+      reader->Fail("a UTF-8 label without NUL characters", Quote(label));
     }
-    const std::optional<std::string> start_field = reader.NextField();
-    const std::optional<std::string> end_field = reader.NextField();
-    std::optional<std::string> label = reader.NextField();
-    if (!label) {
-      reader.Fail("\"<start> <end> <label>\" with times in 100 ns units", Quote(trimmed));
-    }
-    const int64_t start = ParseUnits(reader, *start_field, "a start time");
-    const int64_t end = ParseUnits(reader, *end_field, "an end time");
-    if (!intervals.empty() && start != previous_end) {
-      reader.Fail(StrCat("a start time = the previous line's end time ", previous_end),
-                  StrCat(start, start < previous_end ? " (overlapping labels)"
-                                                     : " (a gap between labels)"));
-    }
-    if (end <= start) {
-      reader.Fail(StrCat("an end time > the start time ", start),
-                  StrCat(end, end < start ? " (a negative duration)" : " (a zero duration)"));
-    }
-    if (!IsValidUtf8(*label) || label->find('\0') != std::string::npos) {
-      reader.Fail("a UTF-8 label without NUL characters", Quote(*label));
-    }
-    intervals.push_back(
-        Interval{HtkUnitsToSeconds(start), HtkUnitsToSeconds(end), std::move(*label)});
-    previous_end = end;
-  }
+    intervals.push_back(Interval{HtkUnitsToSeconds(start), HtkUnitsToSeconds(end), std::move(label)});
+  };
+  ForEachHtkLine(decoded, name_for_errors, /*first_line=*/1, "a master label file (#!MLF!#), which is not supported",
+                 /*quoted_times_ok=*/true, on_line);
   return IntervalTier(tier_name, std::move(intervals));
 }
 
@@ -314,46 +326,13 @@ TierDocument ParseHtkTranscription(std::string_view decoded, const std::vector<s
     std::vector<Interval> intervals;
   };
   std::vector<Level> levels(1);
-  int64_t previous_end = 0;
-  bool any = false;
-  int line_number = first_line - 1;
-  size_t pos = 0;
-  while (pos < decoded.size()) {
-    const size_t eol = std::min(decoded.find('\n', pos), decoded.size());
-    const std::string_view line = decoded.substr(pos, eol - pos);
-    pos = eol + 1;
-    ++line_number;
-    const std::string_view trimmed = Trim(line);
-    if (trimmed.empty()) continue;
-    if (trimmed == "///") break;  // the next alternative transcription
-    LineReader reader(line, name_for_errors, line_number);
-    if (trimmed.substr(0, 7) == "#!MLF!#") {
-      reader.Fail("an HTK label file", "a master label file header (#!MLF!#); read it as an MLF");
-    }
-    const std::optional<std::string> start_field = reader.NextField();
-    const bool start_quoted = reader.last_quoted();
-    const std::optional<std::string> end_field = reader.NextField();
-    const bool end_quoted = reader.last_quoted();
-    std::optional<std::string> label = reader.NextField();
-    if (!label || start_quoted || end_quoted) {
-      reader.Fail("\"<start> <end> <label>\" with times in 100 ns units", Quote(trimmed));
-    }
-    const int64_t start = ParseUnits(reader, *start_field, "a start time");
-    const int64_t end = ParseUnits(reader, *end_field, "an end time");
-    if (any && start != previous_end) {
-      reader.Fail(StrCat("a start time = the previous line's end time ", previous_end),
-                  StrCat(start, start < previous_end ? " (overlapping labels)" : " (a gap between labels)"));
-    }
-    if (end <= start) {
-      reader.Fail(StrCat("an end time > the start time ", start),
-                  StrCat(end, end < start ? " (a negative duration)" : " (a zero duration)"));
-    }
-    std::vector<std::string> labels = {std::move(*label)};
+  const auto on_line = [&](int64_t start, int64_t end, std::string label, LineReader* reader) {
+    std::vector<std::string> labels = {std::move(label)};
     // Then [score] { auxname [auxscore] }.
     bool expect_score = true;
-    while (std::optional<std::string> field = reader.NextField()) {
-      if (!reader.last_quoted() && IsNumber(*field)) {
-        if (!expect_score) reader.Fail("a label after a score", StrCat("a second score ", Quote(*field)));
+    while (std::optional<std::string> field = reader->NextField()) {
+      if (!reader->last_quoted() && IsNumber(*field)) {
+        if (!expect_score) reader->Fail("a label after a score", StrCat("a second score ", Quote(*field)));
         expect_score = false;
         continue;
       }
@@ -362,7 +341,7 @@ TierDocument ParseHtkTranscription(std::string_view decoded, const std::vector<s
     }
     for (const std::string& l : labels) {
       if (!IsValidUtf8(l) || l.find('\0') != std::string::npos) {
-        reader.Fail("a UTF-8 label without NUL characters", Quote(l));
+        reader->Fail("a UTF-8 label without NUL characters", Quote(l));
       }
     }
     const double start_s = HtkUnitsToSeconds(start);
@@ -377,9 +356,9 @@ TierDocument ParseHtkTranscription(std::string_view decoded, const std::vector<s
         intervals.back().end_s = end_s;  // the level's segment goes on
       }
     }
-    previous_end = end;
-    any = true;
-  }
+  };
+  ForEachHtkLine(decoded, name_for_errors, first_line, "a master label file header (#!MLF!#); read it as an MLF",
+                 /*quoted_times_ok=*/false, on_line);
   const std::vector<Interval>& base = levels[0].intervals;
   TierDocument doc(base.empty() ? 0.0 : base.front().start_s, base.empty() ? 0.0 : base.back().end_s);
   for (size_t k = 0; k < levels.size(); ++k) {

@@ -16,20 +16,9 @@ namespace {
 
 // ------------------------------------------------------------------- writing
 
-std::string QuotePraat(std::string_view text) {
-  std::string out = "\"";
-  for (const char c : text) {
-    out += c;
-    if (c == '"') out += '"';
-  }
-  out += '"';
-  return out;
-}
-
 void CheckWritable(const std::string& text, const std::string& what) {
   if (!IsValidUtf8(text) || text.find('\0') != std::string::npos) {
-    throw Error(StrCat(what, ": expected valid UTF-8 text without NUL characters, got ",
-                       Quote(text)));
+    throw Error(StrCat(what, ": expected valid UTF-8 text without NUL characters, got ", Quote(text)));
   }
 }
 
@@ -42,14 +31,10 @@ class TextGridWriter {
     out_ = "File type = \"ooTextFile\"\nObject class = \"TextGrid\"\n";
   }
 
-  void Number(int indent, std::string_view name, double value) {
-    Value(indent, name, " = ", FormatPraatNumber(value));
-  }
-  void Integer(int indent, std::string_view name, size_t value) {
-    Value(indent, name, " = ", std::to_string(value));
-  }
+  void Number(int indent, std::string_view name, double value) { Value(indent, name, " = ", FormatPraatNumber(value)); }
+  void Integer(int indent, std::string_view name, size_t value) { Value(indent, name, " = ", std::to_string(value)); }
   void String(int indent, std::string_view name, std::string_view value) {
-    Value(indent, name, " = ", QuotePraat(value));
+    Value(indent, name, " = ", FormatPraatString(value));
   }
   void Exists(int indent, std::string_view name) { Value(indent, name, "? ", "<exists>"); }
   void Intro(int indent, std::string_view text) {
@@ -62,8 +47,7 @@ class TextGridWriter {
   std::string Finish() { return std::move(out_) + "\n"; }
 
  private:
-  void Value(int indent, std::string_view name, std::string_view separator,
-             const std::string& value) {
+  void Value(int indent, std::string_view name, std::string_view separator, const std::string& value) {
     out_ += '\n';
     if (long_) {
       out_.append(static_cast<size_t>(indent), ' ');
@@ -136,8 +120,7 @@ class TextGridParser {
     const auto [xmin, xmin_line] = ExpectNumber("the TextGrid's xmin");
     const auto [xmax, xmax_line] = ExpectNumber("the TextGrid's xmax");
     if (!(xmax >= xmin)) {
-      Fail(xmax_line, StrCat("the TextGrid's xmax >= its xmin ", FormatPraatNumber(xmin)),
-           FormatPraatNumber(xmax));
+      Fail(xmax_line, StrCat("the TextGrid's xmax >= its xmin ", FormatPraatNumber(xmin)), FormatPraatNumber(xmax));
     }
     TierDocument doc(xmin, xmax);
     const Token exists = Expect(Token::Kind::kEnum, "<exists> or <absent> (tiers?)");
@@ -149,8 +132,7 @@ class TextGridParser {
     for (int64_t t = 1; t <= num_tiers; ++t) ReadTier(t, &doc);
     const Token rest = Next(false);
     if (rest.kind != Token::Kind::kEnd) {
-      Fail(rest.line, StrCat("end of file after ", num_tiers, num_tiers == 1 ? " tier" : " tiers"),
-           Describe(rest));
+      Fail(rest.line, StrCat("end of file after ", num_tiers, num_tiers == 1 ? " tier" : " tiers"), Describe(rest));
     }
     return doc;
   }
@@ -199,8 +181,9 @@ class TextGridParser {
              "as text file\")");
       }
       Fail(1, "File type = \"ooTextFile\" on the first line",
-           text_.empty() ? std::string("end of file")
-                         : first.empty() ? std::string("an empty line") : Quote(first));
+           text_.empty()   ? std::string("end of file")
+           : first.empty() ? std::string("an empty line")
+                           : Quote(first));
     }
     pos_ = eol == std::string_view::npos ? text_.size() : eol + 1;
     line_ = 2;
@@ -251,8 +234,9 @@ class TextGridParser {
         }
         ++pos_;
         if (pos_ < text_.size() && !IsPraatSpace(text_[pos_])) {
-          Fail(line_, "white space after the closing '\"' of a string (a '\"' inside a string is "
-                      "written \"\")",
+          Fail(line_,
+               "white space after the closing '\"' of a string (a '\"' inside a string is "
+               "written \"\")",
                Quote(text_.substr(pos_, 1)));
         }
         return token;
@@ -273,8 +257,7 @@ class TextGridParser {
     }
     if (pos_ >= text_.size() || text_[pos_] != '>') {
       Fail(line, "a '>' closing the enumerated value",
-           pos_ >= text_.size() ? std::string("end of file")
-                                : Quote(text_.substr(begin, pos_ - begin)));
+           pos_ >= text_.size() ? std::string("end of file") : Quote(text_.substr(begin, pos_ - begin)));
     }
     ++pos_;
     return Token{Token::Kind::kEnum, std::string(text_.substr(begin, pos_ - begin)), line};
@@ -298,8 +281,7 @@ class TextGridParser {
       digits.remove_prefix(1);  // strtod, which Praat uses, accepts a '+'
     }
     double value = 0;
-    const auto [end, ec] =
-        std::from_chars(digits.data(), digits.data() + digits.size(), value);
+    const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), value);
     if (ec != std::errc() || end != digits.data() + digits.size() || !std::isfinite(value)) {
       Fail(token.line, StrCat("a finite number (", what, ")"), Describe(token));
     }
@@ -324,27 +306,23 @@ class TextGridParser {
     const Token klass = ExpectString(StrCat("the class of ", tier));
     const bool is_interval_tier = klass.text == "IntervalTier";
     if (!is_interval_tier && klass.text != "TextTier") {
-      Fail(klass.line, StrCat("\"IntervalTier\" or \"TextTier\" (the class of ", tier, ")"),
-           Quote(klass.text));
+      Fail(klass.line, StrCat("\"IntervalTier\" or \"TextTier\" (the class of ", tier, ")"), Quote(klass.text));
     }
     const Token name = ExpectString(StrCat("the name of ", tier));
     if (doc->FindTier(name.text)) {
-      Fail(name.line, StrCat("a name for ", tier, " not used by an earlier tier"),
-           Quote(name.text));
+      Fail(name.line, StrCat("a name for ", tier, " not used by an earlier tier"), Quote(name.text));
     }
     const std::string desc = StrCat(tier, " ", Quote(name.text));
     const auto [xmin, xmin_line] = ExpectNumber(StrCat("the xmin of ", desc));
     if (xmin < doc->start_s()) {
-      Fail(xmin_line,
-           StrCat("the xmin of ", desc, " >= the TextGrid's xmin ",
-                  FormatPraatNumber(doc->start_s())),
+      Fail(xmin_line, StrCat("the xmin of ", desc, " >= the TextGrid's xmin ", FormatPraatNumber(doc->start_s())),
            FormatPraatNumber(xmin));
     }
     const auto [xmax, xmax_line] = ExpectNumber(StrCat("the xmax of ", desc));
     if (!(xmax >= xmin && xmax <= doc->end_s())) {
       Fail(xmax_line,
-           StrCat("the xmax of ", desc, " between its xmin ", FormatPraatNumber(xmin),
-                  " and the TextGrid's xmax ", FormatPraatNumber(doc->end_s())),
+           StrCat("the xmax of ", desc, " between its xmin ", FormatPraatNumber(xmin), " and the TextGrid's xmax ",
+                  FormatPraatNumber(doc->end_s())),
            FormatPraatNumber(xmax));
     }
     if (is_interval_tier) {
@@ -361,15 +339,11 @@ class TextGridParser {
         const std::string what = StrCat("the time of ", desc, " point ", j);
         const auto [time, line] = ExpectNumber(what);
         if (!points.empty() && !(time > points.back().time_s)) {
-          Fail(line,
-               StrCat(what, " > the time of point ", j - 1, " (",
-                      FormatPraatNumber(points.back().time_s), ")"),
+          Fail(line, StrCat(what, " > the time of point ", j - 1, " (", FormatPraatNumber(points.back().time_s), ")"),
                FormatPraatNumber(time));
         }
         if (time < xmin || time > xmax) {
-          Fail(line,
-               StrCat(what, " within the tier's [", FormatPraatNumber(xmin), ", ",
-                      FormatPraatNumber(xmax), "]"),
+          Fail(line, StrCat(what, " within the tier's [", FormatPraatNumber(xmin), ", ", FormatPraatNumber(xmax), "]"),
                FormatPraatNumber(time));
         }
         Token mark = ExpectString(StrCat("the mark of ", desc, " point ", j));
@@ -379,34 +353,30 @@ class TextGridParser {
     }
   }
 
-  Interval ReadInterval(const std::string& desc, int64_t j, int64_t n, double tier_xmin,
-                        double tier_xmax, const std::vector<Interval>& previous) {
+  Interval ReadInterval(const std::string& desc, int64_t j, int64_t n, double tier_xmin, double tier_xmax,
+                        const std::vector<Interval>& previous) {
     const std::string interval = StrCat(desc, " interval ", j);
     const auto [start, start_line] = ExpectNumber(StrCat("the xmin of ", interval));
     if (j == 1 && start != tier_xmin) {
-      Fail(start_line,
-           StrCat("the xmin of ", interval, " = the tier's xmin ", FormatPraatNumber(tier_xmin)),
+      Fail(start_line, StrCat("the xmin of ", interval, " = the tier's xmin ", FormatPraatNumber(tier_xmin)),
            FormatPraatNumber(start));
     }
     if (j > 1 && start != previous.back().end_s) {
       const double previous_end = previous.back().end_s;
       Fail(start_line,
-           StrCat("the xmin of ", interval, " = the xmax of interval ", j - 1, " (",
-                  FormatPraatNumber(previous_end), ")"),
+           StrCat("the xmin of ", interval, " = the xmax of interval ", j - 1, " (", FormatPraatNumber(previous_end),
+                  ")"),
            StrCat(FormatPraatNumber(start),
                   start < previous_end ? " (overlapping intervals)" : " (a gap between intervals)"));
     }
     const auto [end, end_line] = ExpectNumber(StrCat("the xmax of ", interval));
     if (!(end > start)) {
-      Fail(end_line,
-           StrCat("the xmax of ", interval, " > its xmin ", FormatPraatNumber(start)),
-           StrCat(FormatPraatNumber(end),
-                  end < start ? " (a negative duration)" : " (a zero duration)"));
+      Fail(end_line, StrCat("the xmax of ", interval, " > its xmin ", FormatPraatNumber(start)),
+           StrCat(FormatPraatNumber(end), end < start ? " (a negative duration)" : " (a zero duration)"));
     }
     if (j == n && end != tier_xmax) {
       Fail(end_line,
-           StrCat("the xmax of ", interval, ", the tier's last, = the tier's xmax ",
-                  FormatPraatNumber(tier_xmax)),
+           StrCat("the xmax of ", interval, ", the tier's last, = the tier's xmax ", FormatPraatNumber(tier_xmax)),
            FormatPraatNumber(end));
     }
     Token text = ExpectString(StrCat("the text of ", interval));
@@ -426,13 +396,22 @@ std::string FormatPraatNumber(double value) {
   if (!std::isfinite(value)) return "--undefined--";
   char buffer[64];
   for (const int precision : {15, 16, 17}) {
-    const auto result =
-        std::to_chars(buffer, buffer + sizeof(buffer), value, std::chars_format::general, precision);
+    const auto result = std::to_chars(buffer, buffer + sizeof(buffer), value, std::chars_format::general, precision);
     double back = 0;
     std::from_chars(buffer, result.ptr, back);
     if (back == value || precision == 17) return std::string(buffer, result.ptr);
   }
   return "";  // not reached
+}
+
+std::string FormatPraatString(std::string_view text) {
+  std::string out = "\"";
+  for (const char c : text) {
+    out += c;
+    if (c == '"') out += '"';
+  }
+  out += '"';
+  return out;
 }
 
 std::string FormatTextGrid(const TierDocument& doc, TextGridFormat format) {
@@ -448,8 +427,7 @@ std::string FormatTextGrid(const TierDocument& doc, TextGridFormat format) {
     CheckWritable(doc.TierName(t), tier_desc);
     out.Intro(4, StrCat("item [", t + 1, "]:"));
     if (doc.IsIntervalTier(t)) {
-      const std::vector<Interval> intervals =
-          PaddedIntervals(doc.interval_tier(t), doc.start_s(), doc.end_s());
+      const std::vector<Interval> intervals = PaddedIntervals(doc.interval_tier(t), doc.start_s(), doc.end_s());
       out.String(8, "class", "IntervalTier");
       out.String(8, "name", doc.TierName(t));
       out.Number(8, "xmin", doc.start_s());
@@ -480,8 +458,7 @@ std::string FormatTextGrid(const TierDocument& doc, TextGridFormat format) {
   return out.Finish();
 }
 
-void WriteTextGrid(const TierDocument& doc, const std::filesystem::path& path,
-                   TextGridFormat format) {
+void WriteTextGrid(const TierDocument& doc, const std::filesystem::path& path, TextGridFormat format) {
   // Format first: a document that cannot be written leaves no file behind.
   const std::string text = FormatTextGrid(doc, format);
   WriteFileAtomically(path, text);
@@ -498,8 +475,6 @@ TierDocument ParseTextGrid(std::string_view bytes, const std::string& name_for_e
   return TextGridParser(text, name_for_errors).Parse();
 }
 
-TierDocument ReadTextGrid(const std::filesystem::path& path) {
-  return ParseTextGrid(ReadFile(path), path.string());
-}
+TierDocument ReadTextGrid(const std::filesystem::path& path) { return ParseTextGrid(ReadFile(path), path.string()); }
 
 }  // namespace facework

@@ -33,6 +33,11 @@ enum class TextGridFormat { kLong, kShort };
 // the same double, but only this one reproduces Praat's files byte for byte.
 std::string FormatPraatNumber(double value);
 
+// Formats text as a Praat string literal: in double quotes, each '"' inside
+// doubled (say "hi" -> "say ""hi"""); the bytes are otherwise kept as they are.
+// RFC 4180 quotes a CSV field the same way (FormatCsvField).
+std::string FormatPraatString(std::string_view text);
+
 // Formats doc as the text of a TextGrid file, byte for byte as Praat 6 writes
 // it for ASCII content: LF line endings, the long layout's trailing spaces
 // ("xmin = 0 "), labels and names in double quotes with internal '"' doubled,

@@ -7,19 +7,10 @@
 #include "core/error.h"
 #include "core/strings.h"
 #include "segmentation/textgrid_io.h"
+#include "segmentation/tier_csv_io.h"
 
 namespace facework {
 namespace {
-
-std::string Csv(const std::string& text) {
-  if (text.find_first_of(",\"\r\n") == std::string::npos) return text;
-  std::string out = "\"";
-  for (const char c : text) {
-    out += c;
-    if (c == '"') out += '"';
-  }
-  return out + "\"";
-}
 
 std::string Span(const Interval& x) {
   return StrCat("(", FormatPraatNumber(x.start_s), "-", FormatPraatNumber(x.end_s), " s)");
@@ -182,16 +173,16 @@ TierComparison PoolComparisons(const std::vector<TierComparison>& comparisons) {
 }
 
 std::string FormatSegmentComparisonCsv(const TierComparison& comparison, const std::string& utterance) {
-  const std::string prefix = utterance.empty() ? "" : Csv(utterance) + ",";
+  const std::string prefix = utterance.empty() ? "" : FormatCsvField(utterance) + ",";
   std::string out = StrCat(utterance.empty() ? "" : "utterance,",
                            "index,label,class,position,acoustic_start_s,acoustic_end_s,gestural_start_s,"
                            "gestural_end_s,start_offset_s,end_offset_s,duration_change_s\n");
   for (const SegmentComparison& s : comparison.segments) {
-    out += StrCat(prefix, s.index, ",", Csv(s.label), ",", Csv(s.phone_class), ",", SegmentPositionName(s.position),
-                  ",", FormatPraatNumber(s.acoustic_start_s), ",", FormatPraatNumber(s.acoustic_end_s), ",",
-                  FormatPraatNumber(s.gestural_start_s), ",", FormatPraatNumber(s.gestural_end_s), ",",
-                  FormatPraatNumber(s.start_offset_s), ",", FormatPraatNumber(s.end_offset_s), ",",
-                  FormatPraatNumber(s.duration_change_s), "\n");
+    out += StrCat(prefix, s.index, ",", FormatCsvField(s.label), ",", FormatCsvField(s.phone_class), ",",
+                  SegmentPositionName(s.position), ",", FormatPraatNumber(s.acoustic_start_s), ",",
+                  FormatPraatNumber(s.acoustic_end_s), ",", FormatPraatNumber(s.gestural_start_s), ",",
+                  FormatPraatNumber(s.gestural_end_s), ",", FormatPraatNumber(s.start_offset_s), ",",
+                  FormatPraatNumber(s.end_offset_s), ",", FormatPraatNumber(s.duration_change_s), "\n");
   }
   return out;
 }
@@ -202,9 +193,9 @@ std::string FormatComparisonStatisticsCsv(const TierComparison& comparison) {
     for (const auto& [quantity, s] : {std::pair<const char*, const OffsetStatistics*>{"start_offset", &g.start_offset},
                                       {"end_offset", &g.end_offset},
                                       {"duration_change", &g.duration_change}}) {
-      out += StrCat(grouping, ",", Csv(g.group), ",", quantity, ",", s->count, ",", FormatPraatNumber(s->mean_s), ",",
-                    FormatPraatNumber(s->sd_s), ",", FormatPraatNumber(s->median_s), ",", FormatPraatNumber(s->min_s),
-                    ",", FormatPraatNumber(s->max_s), "\n");
+      out += StrCat(grouping, ",", FormatCsvField(g.group), ",", quantity, ",", s->count, ",",
+                    FormatPraatNumber(s->mean_s), ",", FormatPraatNumber(s->sd_s), ",", FormatPraatNumber(s->median_s),
+                    ",", FormatPraatNumber(s->min_s), ",", FormatPraatNumber(s->max_s), "\n");
     }
   };
   rows("all", comparison.all);

@@ -20,14 +20,7 @@ constexpr std::string_view kRangePrefix = "# facework tiers";
 
 std::string CsvField(const std::string& text, const std::string& what) {
   if (!IsValidUtf8(text)) throw Error(StrCat(what, ": expected valid UTF-8 text, got ", Quote(text)));
-  if (text.find_first_of(",\"\r\n") == std::string::npos) return text;
-  std::string out = "\"";
-  for (const char c : text) {
-    out += c;
-    if (c == '"') out += '"';
-  }
-  out += '"';
-  return out;
+  return FormatCsvField(text);
 }
 
 // One CSV record and the line it starts on.
@@ -147,6 +140,11 @@ std::pair<double, double> ParseRange(std::string_view rest, const std::string& n
 }
 
 }  // namespace
+
+std::string FormatCsvField(std::string_view text) {
+  if (text.find_first_of(",\"\r\n") == std::string_view::npos) return std::string(text);
+  return FormatPraatString(text);
+}
 
 std::string FormatTiersCsv(const TierDocument& doc) {
   doc.Check();

@@ -30,6 +30,11 @@ namespace facework {
 // - CSV cannot express a tier without intervals or points: writing drops
 //   empty tiers.
 
+// Formats text as one RFC 4180 CSV field: as it is, or, when it holds ',',
+// '"', CR or LF, as FormatPraatString(text) (in double quotes, '"' doubled).
+// Every CSV file facework writes quotes its fields this way.
+std::string FormatCsvField(std::string_view text);
+
 // Formats doc as CSV text (UTF-8, LF). Throws facework::Error if a name or
 // label is not valid UTF-8, and what doc.Check() throws.
 std::string FormatTiersCsv(const TierDocument& doc);

@@ -12,6 +12,7 @@
 #include "segmentation/mlf_io.h"
 #include "segmentation/textgrid_io.h"
 #include "segmentation/tier_comparison.h"
+#include "segmentation/tier_csv_io.h"
 
 namespace facework {
 namespace {
@@ -24,16 +25,6 @@ bool IsFileNameId(const std::string& id) {
     if (!ok) return false;
   }
   return true;
-}
-
-std::string Csv(const std::string& text) {
-  if (text.find_first_of(",\"\r\n") == std::string::npos) return text;
-  std::string out = "\"";
-  for (const char c : text) {
-    out += c;
-    if (c == '"') out += '"';
-  }
-  return out + "\"";
 }
 
 int64_t Frame(const TimeBase& time_base, double t_s, int64_t num_frames) {
@@ -133,11 +124,12 @@ std::string FormatUnitsCsv(const UnitInventory& inventory) {
       "unit_id,utterance,index,label,left,right,gestural_start_s,gestural_end_s,acoustic_start_s,acoustic_end_s,"
       "gestural_start_frame,gestural_end_frame,acoustic_start_frame,acoustic_end_frame,trajectory_file\n";
   for (const InventoryUnit& u : inventory.units) {
-    out += StrCat(Csv(u.Id()), ",", Csv(u.utterance), ",", u.index, ",", Csv(u.label), ",", Csv(u.left_context), ",",
-                  Csv(u.right_context), ",", FormatPraatNumber(u.gestural_start_s), ",",
-                  FormatPraatNumber(u.gestural_end_s), ",", FormatPraatNumber(u.acoustic_start_s), ",",
-                  FormatPraatNumber(u.acoustic_end_s), ",", u.gestural_start_frame, ",", u.gestural_end_frame, ",",
-                  u.acoustic_start_frame, ",", u.acoustic_end_frame, ",", TrajectoryFile(u.utterance), "\n");
+    out += StrCat(FormatCsvField(u.Id()), ",", FormatCsvField(u.utterance), ",", u.index, ",", FormatCsvField(u.label),
+                  ",", FormatCsvField(u.left_context), ",", FormatCsvField(u.right_context), ",",
+                  FormatPraatNumber(u.gestural_start_s), ",", FormatPraatNumber(u.gestural_end_s), ",",
+                  FormatPraatNumber(u.acoustic_start_s), ",", FormatPraatNumber(u.acoustic_end_s), ",",
+                  u.gestural_start_frame, ",", u.gestural_end_frame, ",", u.acoustic_start_frame, ",",
+                  u.acoustic_end_frame, ",", TrajectoryFile(u.utterance), "\n");
   }
   return out;
 }

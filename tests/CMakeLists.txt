@@ -1,5 +1,6 @@
 add_subdirectory(core)
 add_subdirectory(segmentation)
 add_subdirectory(capture)
+add_subdirectory(fitting)
 add_subdirectory(samples)
 add_subdirectory(cli)

@@ -1,43 +1,16 @@
 // Runs the facework binary as a user would and checks what it prints and
 // its exit status.
-#include <sys/wait.h>
+#include <gtest/gtest.h>
 #include <unistd.h>
 
-#include <array>
-#include <cstdio>
 #include <filesystem>
 #include <string>
 
-#include <gtest/gtest.h>
-
 #include "core/atomic_file.h"
+#include "tests/cli/cli_test_util.h"
 
 namespace facework {
 namespace {
-
-struct RunResult {
-  int status = -1;
-  std::string out;  // stdout and stderr, in order
-};
-
-RunResult RunFacework(const std::string& args) {
-  const std::string command = std::string(FACEWORK_BINARY) + " " + args + " 2>&1";
-  FILE* pipe = ::popen(command.c_str(), "r");
-  RunResult r;
-  if (!pipe) return r;
-  std::array<char, 4096> buffer;
-  size_t n;
-  while ((n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0) r.out.append(buffer.data(), n);
-  const int status = ::pclose(pipe);
-  r.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
-int Lines(const std::string& text) {
-  int lines = 0;
-  for (const char c : text) lines += c == '\n';
-  return lines;
-}
 
 TEST(Cli, HelpListsTheSteps) {
   const RunResult r = RunFacework("--help");
@@ -104,10 +77,12 @@ namespace {
 TEST(Cli, PhasingFileOverridesTheDefault) {
   const auto dir = std::filesystem::temp_directory_path() / ("facework_cli_phasing_" + std::to_string(::getpid()));
   const std::string lags = std::string(FACEWORK_SOURCE_DIR) + "/samples/data/phasing.json";
-  const RunResult ok = RunFacework("synth corpus " + (dir / "a").string() + " --utterances 2 --test 1 --no-beads --phasing " + lags);
+  const RunResult ok =
+      RunFacework("synth corpus " + (dir / "a").string() + " --utterances 2 --test 1 --no-beads --phasing " + lags);
   EXPECT_EQ(ok.status, 0) << ok.out;
   WriteFileAtomically(dir / "bad.json", R"({"format": "facework-phasing-lags", "format_version": 1, "onset": {}})");
-  const RunResult bad = RunFacework("synth corpus " + (dir / "b").string() + " --utterances 2 --test 1 --phasing " + (dir / "bad.json").string());
+  const RunResult bad = RunFacework("synth corpus " + (dir / "b").string() + " --utterances 2 --test 1 --phasing " +
+                                    (dir / "bad.json").string());
   EXPECT_EQ(bad.status, 1);
   EXPECT_NE(bad.out.find("bad.json: /onset: missing required field \"silence\""), std::string::npos) << bad.out;
   std::filesystem::remove_all(dir);

@@ -1,11 +1,7 @@
 // Runs `facework labels convert|compare` and `facework export units` as a
 // user would and checks their files, output and exit status.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
-#include <array>
-#include <cstdio>
 #include <filesystem>
 #include <string>
 
@@ -16,44 +12,13 @@
 #include "segmentation/mlf_io.h"
 #include "segmentation/textgrid_io.h"
 #include "segmentation/tier_io.h"
+#include "tests/cli/cli_test_util.h"
+#include "tests/segmentation/test_util.h"
 
 namespace facework {
 namespace {
 
 namespace fs = std::filesystem;
-
-struct RunResult {
-  int status = -1;
-  std::string out;  // stdout and stderr, in order
-};
-
-RunResult RunFacework(const std::string& args) {
-  const std::string command = std::string(FACEWORK_BINARY) + " " + args + " 2>&1";
-  FILE* pipe = ::popen(command.c_str(), "r");
-  RunResult r;
-  if (!pipe) return r;
-  std::array<char, 4096> buffer;
-  size_t n;
-  while ((n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0) r.out.append(buffer.data(), n);
-  const int status = ::pclose(pipe);
-  r.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
-int Lines(const std::string& text) {
-  int lines = 0;
-  for (const char c : text) lines += c == '\n';
-  return lines;
-}
-
-fs::path TestDir() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const fs::path dir = fs::temp_directory_path() /
-                       (std::string("facework_labels_cli_") + info->name() + "_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
 
 // An utterance as the virtual speaker writes its truth: acoustic and
 // gestural tiers in one TextGrid, the gestures 20 ms ahead.
@@ -88,7 +53,7 @@ TEST(LabelsCli, Help) {
 }
 
 TEST(LabelsCli, ConvertAnyToAny) {
-  const fs::path dir = TestDir();
+  const fs::path dir = TestDir("labels_cli");
   TierDocument doc(0.0, 0.6);
   doc.AddTier(Truth(0.0).interval_tier(0));
   WriteTextGrid(doc, dir / "a.TextGrid");
@@ -110,7 +75,7 @@ TEST(LabelsCli, ConvertAnyToAny) {
 }
 
 TEST(LabelsCli, ConvertErrorsAreOneLine) {
-  const fs::path dir = TestDir();
+  const fs::path dir = TestDir("labels_cli");
   WriteFileAtomically(dir / "bad.lab", "0 100 a\n50 200 b\n");
   const RunResult r =
       RunFacework("labels convert " + (dir / "bad.lab").string() + " " + (dir / "out.TextGrid").string());
@@ -132,7 +97,7 @@ TEST(LabelsCli, ConvertErrorsAreOneLine) {
 }
 
 TEST(LabelsCli, Compare) {
-  const fs::path dir = TestDir();
+  const fs::path dir = TestDir("labels_cli");
   WriteTextGrid(Truth(0.0), dir / "truth.TextGrid");
   WriteFileAtomically(dir / "classes.json",
                       R"({"phones": [{"symbol": "_", "class": "silence"}, {"symbol": "b", "class": "bilabial"},
@@ -161,7 +126,7 @@ TEST(LabelsCli, Compare) {
 }
 
 TEST(LabelsCli, ExportUnits) {
-  const fs::path dir = TestDir();
+  const fs::path dir = TestDir("labels_cli");
   fs::create_directories(dir / "gestural");
   Trajectory params(TimeBase(100.0, 0.0), {"jaw_open", "lip_rounding"}, 300);
   for (int64_t f = 0; f < 300; ++f) params.SetFrame(f, Eigen::Vector2d(0.01 * static_cast<double>(f), 0.5));

@@ -9,20 +9,10 @@
 #include <vector>
 
 #include "core/error.h"
+#include "tests/segmentation/test_util.h"
 
 namespace facework {
 namespace {
-
-template <typename F>
-std::string ErrorMessage(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "expected facework::Error";
-  return "";
-}
 
 // phones: [0, 0.1) "_", [0.1, 0.25) "b", [0.25, 0.4) "a", [0.4, 0.6) "_";
 // words: [0, 0.1) "", [0.1, 0.4) "ba", [0.4, 0.6) ""; events: points.

@@ -1,7 +1,6 @@
 #include "segmentation/htk_label_io.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -12,22 +11,13 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "tests/segmentation/test_util.h"
 
 namespace facework {
 namespace {
 
 namespace fs = std::filesystem;
 using namespace std::string_literals;
-
-fs::path TestDir() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const fs::path dir = fs::temp_directory_path() /
-                       (std::string("facework_htk_") + info->name() + "_" +
-                        std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
 
 std::string ParseError(std::string_view text) {
   try {
@@ -43,9 +33,9 @@ TEST(SecondsToHtkUnits, Rounding) {
   EXPECT_EQ(SecondsToHtkUnits(0.0), 0);
   EXPECT_EQ(SecondsToHtkUnits(0.1), 1000000);
   EXPECT_EQ(SecondsToHtkUnits(2.3), 23000000);
-  EXPECT_EQ(SecondsToHtkUnits(1.23456789), 12345679);   // 12345678.9 -> up
-  EXPECT_EQ(SecondsToHtkUnits(1.23456784), 12345678);   // 12345678.4 -> down
-  EXPECT_EQ(SecondsToHtkUnits(1.5e-7), 2);              // halves away from zero
+  EXPECT_EQ(SecondsToHtkUnits(1.23456789), 12345679);  // 12345678.9 -> up
+  EXPECT_EQ(SecondsToHtkUnits(1.23456784), 12345678);  // 12345678.4 -> down
+  EXPECT_EQ(SecondsToHtkUnits(1.5e-7), 2);             // halves away from zero
   EXPECT_EQ(SecondsToHtkUnits(2.5e-7), 3);
   EXPECT_EQ(SecondsToHtkUnits(-1.5e-7), -2);
   EXPECT_EQ(SecondsToHtkUnits(-2.5e-7), -3);
@@ -81,16 +71,15 @@ TEST(HtkUnitsToSeconds, RoundTrip) {
 }
 
 TEST(FormatHtkLabel, Nominal) {
-  const IntervalTier tier =
-      IntervalTier::FromBoundaries("phones", {0, 0.1, 0.25, 2.3}, {"sil", "a", "sil"});
+  const IntervalTier tier = IntervalTier::FromBoundaries("phones", {0, 0.1, 0.25, 2.3}, {"sil", "a", "sil"});
   EXPECT_EQ(FormatHtkLabel(tier), "0 1000000 sil\n1000000 2500000 a\n2500000 23000000 sil\n");
   EXPECT_EQ(FormatHtkLabel(IntervalTier("empty", {})), "");
 }
 
 TEST(FormatHtkLabel, QuotesLabelsThatNeedIt) {
-  const IntervalTier tier = IntervalTier::FromBoundaries(
-      "t", {0, 1, 2, 3, 4, 5, 6, 7, 8},
-      {"", "two words", "back\\slash", "\"q", "'s", "tab\tnl\n", "caf\u00e9", "a\"b"});
+  const IntervalTier tier =
+      IntervalTier::FromBoundaries("t", {0, 1, 2, 3, 4, 5, 6, 7, 8},
+                                   {"", "two words", "back\\slash", "\"q", "'s", "tab\tnl\n", "caf\u00e9", "a\"b"});
   EXPECT_EQ(FormatHtkLabel(tier),
             "0 10000000 \"\"\n"
             "10000000 20000000 \"two words\"\n"
@@ -110,17 +99,16 @@ TEST(FormatHtkLabel, InvalidInput) {
     FormatHtkLabel(tier);
     FAIL() << "expected facework::Error";
   } catch (const Error& e) {
-    const std::string prefix =
-        "tier \"ph\": interval 2: expected a duration of at least one HTK unit (100 ns), got ";
+    const std::string prefix = "tier \"ph\": interval 2: expected a duration of at least one HTK unit (100 ns), got ";
     EXPECT_EQ(std::string(e.what()).substr(0, prefix.size()), prefix);
   }
   EXPECT_THROW(FormatHtkLabel(IntervalTier::FromBoundaries("ph", {0, 1e13}, {"a"})), Error);
 }
 
 TEST(HtkLabel, RoundTrip) {
-  const fs::path dir = TestDir();
-  const IntervalTier tier = IntervalTier::FromBoundaries(
-      "phones", {0.05, 0.1234567, 0.5, 1.0, 2.9999999, 1000.0}, {"sil", "", "a b", "\\", "z"});
+  const fs::path dir = TestDir("htk");
+  const IntervalTier tier = IntervalTier::FromBoundaries("phones", {0.05, 0.1234567, 0.5, 1.0, 2.9999999, 1000.0},
+                                                         {"sil", "", "a b", "\\", "z"});
   const fs::path path = dir / "x.lab";
   WriteHtkLabel(tier, path);
   EXPECT_EQ(ReadHtkLabel(path, "phones"), tier);
@@ -131,26 +119,27 @@ TEST(HtkLabel, RoundTrip) {
 TEST(ParseHtkLabel, Nominal) {
   const std::string text =
       "\n"
-      "0 1000000 sil -12.5\n"                  // a score
+      "0 1000000 sil -12.5\n"                   // a score
       "  1000000\t2500000   a  -3.0 WORD -4\n"  // tabs, spaces, auxiliary level
       "\n"
       "2500000 23000000 'quoted \\\"x\\\"'\n"  // single quotes, escapes
       "///\n"                                  // the next alternative is not read
       "0 23000000 other\n";
-  const IntervalTier expected =
-      IntervalTier::FromBoundaries("t", {0, 0.1, 0.25, 2.3}, {"sil", "a", "quoted \"x\""});
+  const IntervalTier expected = IntervalTier::FromBoundaries("t", {0, 0.1, 0.25, 2.3}, {"sil", "a", "quoted \"x\""});
   EXPECT_EQ(ParseHtkLabel(text, "t", "x"), expected);
   EXPECT_TRUE(ParseHtkLabel("", "t", "x").empty());
   EXPECT_TRUE(ParseHtkLabel("\n \n", "t", "x").empty());
   EXPECT_EQ(ParseHtkLabel("0 5 \"\\101\\102\"\n", "t", "x")[0].label, "AB");  // octal escapes
-  EXPECT_EQ(ParseHtkLabel("+0 5 a", "t", "x")[0].end_s, 5e-7);  // no final newline
+  EXPECT_EQ(ParseHtkLabel("+0 5 a", "t", "x")[0].end_s, 5e-7);                // no final newline
 }
 
 TEST(ParseHtkLabel, LineEndingsAndEncodings) {
   const IntervalTier expected = IntervalTier::FromBoundaries("t", {0, 0.1, 0.25}, {"sil", "\u00e9"});
   EXPECT_EQ(ParseHtkLabel("0 1000000 sil\r\n1000000 2500000 \u00e9\r\n", "t", "x"), expected);
   EXPECT_EQ(ParseHtkLabel("0 1000000 sil\r1000000 2500000 \u00e9\r", "t", "x"), expected);
-  EXPECT_EQ(ParseHtkLabel("\xEF\xBB\xBF" "0 1000000 sil\n1000000 2500000 \u00e9\n", "t", "x"),
+  EXPECT_EQ(ParseHtkLabel("\xEF\xBB\xBF"
+                          "0 1000000 sil\n1000000 2500000 \u00e9\n",
+                          "t", "x"),
             expected);
   std::string utf16le = "\xFF\xFE";
   for (const char c : "0 1000000 sil\n1000000 2500000 \xE9\n"s) {
@@ -166,10 +155,10 @@ TEST(ParseHtkLabel, InvalidInput) {
       {"0 1000000\n",
        "f.lab:1: expected \"<start> <end> <label>\" with times in 100 ns units, got "
        "\"0 1000000\""},
-      {"sil\n", "f.lab:1: expected \"<start> <end> <label>\" with times in 100 ns units, got "
-                "\"sil\""},
-      {"0 1000000 a\n0.1 2000000 b\n",
-       "f.lab:2: expected a start time in 100 ns units (a whole number), got \"0.1\""},
+      {"sil\n",
+       "f.lab:1: expected \"<start> <end> <label>\" with times in 100 ns units, got "
+       "\"sil\""},
+      {"0 1000000 a\n0.1 2000000 b\n", "f.lab:2: expected a start time in 100 ns units (a whole number), got \"0.1\""},
       {"0 1e6 a\n", "f.lab:1: expected an end time in 100 ns units (a whole number), got \"1e6\""},
       {"0 99999999999999999999 a\n",
        "f.lab:1: expected an end time in 100 ns units (a whole number), got "
@@ -180,10 +169,12 @@ TEST(ParseHtkLabel, InvalidInput) {
       {"0 10 a\n15 20 b\n",
        "f.lab:2: expected a start time = the previous line's end time 10, got 15 (a gap between "
        "labels)"},
-      {"0 10 a\n10 10 b\n", "f.lab:2: expected an end time > the start time 10, got 10 (a zero "
-                            "duration)"},
-      {"10 5 a\n", "f.lab:1: expected an end time > the start time 10, got 5 (a negative "
-                   "duration)"},
+      {"0 10 a\n10 10 b\n",
+       "f.lab:2: expected an end time > the start time 10, got 10 (a zero "
+       "duration)"},
+      {"10 5 a\n",
+       "f.lab:1: expected an end time > the start time 10, got 5 (a negative "
+       "duration)"},
       {"0 10 \"open\n", "f.lab:1: expected a closing \" for the label, got end of line"},
       {"#!MLF!#\n\"*/a.lab\"\n",
        "f.lab:1: expected an HTK label file, got a master label file (#!MLF!#), which is not "
@@ -191,10 +182,8 @@ TEST(ParseHtkLabel, InvalidInput) {
       {"0 10 a\n10 20 caf\xE9\n",
        "f.lab:2: expected valid UTF-8, got byte 0xe9 (is the file in another encoding? save it "
        "as UTF-8)"},
-      {"0 10 \"\\351\"\n",
-       "f.lab:1: expected a UTF-8 label without NUL characters, got \"\xE9\""},
-      {"0 10 a\n10 20 b\0\n"s,
-       "f.lab:2: expected text, got a NUL character (UTF-16 without a byte-order mark?)"},
+      {"0 10 \"\\351\"\n", "f.lab:1: expected a UTF-8 label without NUL characters, got \"\xE9\""},
+      {"0 10 a\n10 20 b\0\n"s, "f.lab:2: expected text, got a NUL character (UTF-16 without a byte-order mark?)"},
   };
   for (const auto& [text, message] : cases) {
     EXPECT_EQ(ParseError(text), message) << ::testing::PrintToString(text);
@@ -202,7 +191,7 @@ TEST(ParseHtkLabel, InvalidInput) {
 }
 
 TEST(ReadHtkLabel, InvalidFileNamesThePath) {
-  const fs::path path = TestDir() / "bad.lab";
+  const fs::path path = TestDir("htk") / "bad.lab";
   WriteFileAtomically(path, "0 10 a\n5 20 b\n");
   try {
     ReadHtkLabel(path, "t");

@@ -1,7 +1,6 @@
 // Round trips and nominal reading of the label formats added for issue 7:
 // CSV, JSON, HTK levels, MLF, EAF, and the ReadTiers/WriteTiers dispatch.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -18,31 +17,12 @@
 #include "segmentation/tier_csv_io.h"
 #include "segmentation/tier_io.h"
 #include "segmentation/tier_json_io.h"
+#include "tests/segmentation/test_util.h"
 
 namespace facework {
 namespace {
 
 namespace fs = std::filesystem;
-
-fs::path TestDir() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const fs::path dir = fs::temp_directory_path() / (std::string("facework_formats_") + info->test_suite_name() + "_" +
-                                                    info->name() + "_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
-
-template <typename F>
-std::string ErrorMessage(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "expected facework::Error";
-  return "";
-}
 
 // Times that are whole milliseconds (so every format holds them exactly),
 // labels that need quoting somewhere, an unlabelled interval, a point tier.
@@ -239,7 +219,7 @@ TEST(Eaf, RoundTrip) {
 // says it is UTF-8. Skipped when xmllint is not installed.
 TEST(Eaf, XmllintReadsOurFiles) {
   if (std::system("command -v xmllint >/dev/null 2>&1") != 0) GTEST_SKIP() << "xmllint not installed (libxml2-utils)";
-  const fs::path dir = TestDir();
+  const fs::path dir = TestDir("formats");
   EafWriteOptions options;
   options.author = "a & b <c>";
   WriteEaf(IntervalDoc(), dir / "t.eaf", options);
@@ -316,7 +296,7 @@ TEST(Eaf, ReadsUnalignedSlotsAndReferences) {
 }
 
 TEST(TierIo, AnyFormatToAnyOther) {
-  const fs::path dir = TestDir();
+  const fs::path dir = TestDir("formats");
   const TierDocument doc = IntervalDoc();
   TierDocument nested(0.0, 1.25);
   nested.AddTier(doc.interval_tier(0));
@@ -343,7 +323,7 @@ TEST(TierIo, AnyFormatToAnyOther) {
 }
 
 TEST(TierIo, MlfUtterances) {
-  const fs::path dir = TestDir();
+  const fs::path dir = TestDir("formats");
   TierDocument a(0, 1);
   a.AddTier(IntervalTier::FromBoundaries("level1", {0.0, 1.0}, {"a"}));
   TierDocument b(0, 2);
@@ -360,7 +340,7 @@ TEST(TierIo, MlfUtterances) {
 }
 
 TEST(TierIo, FailedWriteLeavesNoFile) {
-  const fs::path dir = TestDir();
+  const fs::path dir = TestDir("formats");
   EXPECT_THROW(WriteTiers(RichDoc(), dir / "x.eaf"), Error);
   EXPECT_THROW(WriteTiers(RichDoc(), dir / "x.lab"), Error);
   EXPECT_FALSE(fs::exists(dir / "x.eaf"));

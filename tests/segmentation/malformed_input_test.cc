@@ -25,17 +25,14 @@
 #include "segmentation/tier_csv_io.h"
 #include "segmentation/tier_io.h"
 #include "segmentation/tier_json_io.h"
-
-#ifndef FACEWORK_SEGMENTATION_DATA_DIR
-#error "FACEWORK_SEGMENTATION_DATA_DIR must name tests/data/segmentation"
-#endif
+#include "tests/segmentation/test_util.h"
 
 namespace facework {
 namespace {
 
 namespace fs = std::filesystem;
 
-const fs::path kCorpus = fs::path(FACEWORK_SEGMENTATION_DATA_DIR) / "malformed";
+const fs::path kCorpus = SegmentationDataDir() / "malformed";
 
 TEST(MalformedInput, Corpus) {
   std::istringstream manifest(ReadFile(kCorpus / "expected.tsv"));

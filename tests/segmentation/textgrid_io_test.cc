@@ -1,7 +1,6 @@
 #include "segmentation/textgrid_io.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <charconv>
@@ -16,10 +15,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "segmentation/text_decoding.h"
-
-#ifndef FACEWORK_SEGMENTATION_DATA_DIR
-#error "FACEWORK_SEGMENTATION_DATA_DIR must name tests/data/segmentation"
-#endif
+#include "tests/segmentation/test_util.h"
 
 namespace facework {
 namespace {
@@ -27,18 +23,7 @@ namespace {
 namespace fs = std::filesystem;
 using namespace std::string_literals;
 
-const fs::path kDataDir = FACEWORK_SEGMENTATION_DATA_DIR;
-
-// A fresh, empty folder for one test.
-fs::path TestDir() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const fs::path dir = fs::temp_directory_path() /
-                       (std::string("facework_textgrid_") + info->test_suite_name() + "_" +
-                        info->name() + "_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+const fs::path kDataDir = SegmentationDataDir();
 
 std::string ParseError(std::string_view bytes, const std::string& name = "f.TextGrid") {
   try {
@@ -53,10 +38,8 @@ std::string ParseError(std::string_view bytes, const std::string& name = "f.Text
 // The document make_fixtures.praat builds (utf16: after the non-ASCII edits).
 TierDocument FixtureDocument(bool utf16) {
   TierDocument doc(0, 2.3);
-  doc.AddTier(IntervalTier::FromBoundaries("phones", {0, 0.1, 1.0 / 3, 1.1, 2.3},
-                                           {"", "a", "say \"hi\"", "b"}));
-  doc.AddTier(IntervalTier::FromBoundaries("words", {0, 0.1 + 0.2, 2.3},
-                                           {"w1", utf16 ? "caf\u00e9 \u00fc" : ""}));
+  doc.AddTier(IntervalTier::FromBoundaries("phones", {0, 0.1, 1.0 / 3, 1.1, 2.3}, {"", "a", "say \"hi\"", "b"}));
+  doc.AddTier(IntervalTier::FromBoundaries("words", {0, 0.1 + 0.2, 2.3}, {"w1", utf16 ? "caf\u00e9 \u00fc" : ""}));
   doc.AddTier(PointTier("events", {{0.5, "p1"}, {1.7, utf16 ? "\U0001F600 smile" : ""}}));
   doc.AddTier(PointTier("empty", {}));
   return doc;
@@ -223,9 +206,8 @@ TEST(ReadTextGrid, PraatUtf16) {
     // The same file little-endian.
     EXPECT_EQ(ParseTextGrid(SwapUtf16(bytes), name), FixtureDocument(true));
     // We write the same text, as UTF-8.
-    const TextGridFormat format = std::string(name).find("short") != std::string::npos
-                                      ? TextGridFormat::kShort
-                                      : TextGridFormat::kLong;
+    const TextGridFormat format =
+        std::string(name).find("short") != std::string::npos ? TextGridFormat::kShort : TextGridFormat::kLong;
     EXPECT_EQ(FormatTextGrid(FixtureDocument(true), format), DecodeTextFile(bytes, name));
   }
 }
@@ -247,7 +229,7 @@ TEST(ReadTextGrid, LineEndingsAndByteOrderMark) {
 }
 
 TEST(ReadTextGrid, MissingFile) {
-  const fs::path path = TestDir() / "missing.TextGrid";
+  const fs::path path = TestDir("textgrid") / "missing.TextGrid";
   try {
     ReadTextGrid(path);
     FAIL() << "expected facework::Error";
@@ -260,9 +242,9 @@ TEST(ReadTextGrid, MissingFile) {
 
 TierDocument TrickyDocument() {
   TierDocument doc(-0.5, 3.0);
-  doc.AddTier(IntervalTier::FromBoundaries(
-      "phones", {-0.5, 1e-5, 1.0 / 3, 0.1 + 0.2 + 0.1, 2.0 / 3, 1.0000000000000002, 3.0},
-      {"", "say \"hi\"", "\"\"", "two\nlines", "caf\u00e9 \U0001F600", "tab\there"}));
+  doc.AddTier(
+      IntervalTier::FromBoundaries("phones", {-0.5, 1e-5, 1.0 / 3, 0.1 + 0.2 + 0.1, 2.0 / 3, 1.0000000000000002, 3.0},
+                                   {"", "say \"hi\"", "\"\"", "two\nlines", "caf\u00e9 \U0001F600", "tab\there"}));
   doc.AddTier(IntervalTier::FromBoundaries("q\"name", {-0.5, 3.0}, {"whole"}));
   doc.AddTier(PointTier("events", {{-0.5, "start"}, {1e-7, ""}, {2.9999999999999996, "!x"}}));
   doc.AddTier(PointTier("", {}));  // empty name, no points
@@ -286,7 +268,7 @@ TierDocument RandomDocument(std::mt19937_64* random) {
 }
 
 TEST(TextGrid, RoundTrip) {
-  const fs::path dir = TestDir();
+  const fs::path dir = TestDir("textgrid");
   for (const TextGridFormat format : {TextGridFormat::kLong, TextGridFormat::kShort}) {
     SCOPED_TRACE(format == TextGridFormat::kLong ? "long" : "short");
     const TierDocument doc = TrickyDocument();
@@ -334,7 +316,7 @@ TEST(TextGrid, NoTiers) {
 }
 
 TEST(WriteTextGrid, InvalidInputLeavesFileIntact) {
-  const fs::path dir = TestDir();
+  const fs::path dir = TestDir("textgrid");
   const fs::path path = dir / "keep.TextGrid";
   WriteTextGrid(BaseDocument(), path);
   const std::string before = ReadFile(path);
@@ -370,8 +352,7 @@ TEST(ParseTextGrid, PraatLexicalRules) {
       "  [1] 0 1.5 \"multi\nline ! not a comment\"\n"
       "  [2] 1.5 2 \"\"\n";
   TierDocument expected(0, 2);
-  expected.AddTier(
-      IntervalTier::FromBoundaries("ph\"x", {0, 1.5, 2}, {"multi\nline ! not a comment", ""}));
+  expected.AddTier(IntervalTier::FromBoundaries("ph\"x", {0, 1.5, 2}, {"multi\nline ! not a comment", ""}));
   EXPECT_EQ(ParseTextGrid(text, "x"), expected);
 }
 
@@ -388,16 +369,15 @@ TEST(ParseTextGrid, PartialTier) {
 // ----------------------------------------------------------- malformed files
 
 struct BadFile {
-  std::string what;      // the defect
-  std::string bytes;     // the file
-  std::string message;   // the expected message, exactly
+  std::string what;     // the defect
+  std::string bytes;    // the file
+  std::string message;  // the expected message, exactly
 };
 
 TEST(ParseTextGrid, MalformedCorpus) {
   const std::string f = "f.TextGrid:";
   const std::vector<BadFile> corpus = {
-      {"empty file", "",
-       f + "1: expected File type = \"ooTextFile\" on the first line, got end of file"},
+      {"empty file", "", f + "1: expected File type = \"ooTextFile\" on the first line, got end of file"},
       {"not a TextGrid", "hello\nworld\n",
        f + "1: expected File type = \"ooTextFile\" on the first line, got \"hello\""},
       {"binary TextGrid", "ooBinaryFile\x08TextGrid\x00\x00"s,
@@ -450,8 +430,7 @@ TEST(ParseTextGrid, MalformedCorpus) {
            "duration)"},
       {"first interval after the tier start", WithLine(16, "            xmin = 0.1 "),
        f + "16: expected the xmin of tier 1 \"phones\" interval 1 = the tier's xmin 0, got 0.1"},
-      {"huge number", WithLine(5, "xmax = 1e999 "),
-       f + "5: expected a finite number (the TextGrid's xmax), got 1e999"},
+      {"huge number", WithLine(5, "xmax = 1e999 "), f + "5: expected a finite number (the TextGrid's xmax), got 1e999"},
       {"tiny number", WithLine(4, "xmin = -1e-400 "),
        f + "4: expected a finite number (the TextGrid's xmin), got -1e-400"},
       {"NaN", WithLine(17, "            xmax = nan "),
@@ -491,8 +470,7 @@ TEST(ParseTextGrid, MalformedCorpus) {
            "xmax 2, got 3"},
       {"TextGrid ends before it starts", WithLine(5, "xmax = -1 "),
        f + "5: expected the TextGrid's xmax >= its xmin 0, got -1"},
-      {"unknown enum", WithLine(6, "tiers? <maybe> "),
-       f + "6: expected <exists> or <absent> (tiers?), got <maybe>"},
+      {"unknown enum", WithLine(6, "tiers? <maybe> "), f + "6: expected <exists> or <absent> (tiers?), got <maybe>"},
       {"unclosed enum", WithLine(6, "tiers? <exists "),
        f + "6: expected a '>' closing the enumerated value, got \"<exists\""},
       {"enum for a number", WithLine(5, "xmax = <exists> "),
@@ -530,7 +508,7 @@ TEST(ParseTextGrid, LineNumbersWithOtherLineEndingsAndEncodings) {
 }
 
 TEST(ReadTextGrid, MalformedFileNamesThePath) {
-  const fs::path path = TestDir() / "bad.TextGrid";
+  const fs::path path = TestDir("textgrid") / "bad.TextGrid";
   WriteFileAtomically(path, WithLine(20, "            xmin = 1.4 "));
   try {
     ReadTextGrid(path);

@@ -5,7 +5,6 @@
 
 #include <gtest/gtest.h>
 #include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -16,10 +15,7 @@
 
 #include "core/strings.h"
 #include "segmentation/textgrid_io.h"
-
-#ifndef FACEWORK_SEGMENTATION_DATA_DIR
-#error "FACEWORK_SEGMENTATION_DATA_DIR must name tests/data/segmentation"
-#endif
+#include "tests/segmentation/test_util.h"
 
 namespace facework {
 namespace {
@@ -27,23 +23,12 @@ namespace {
 namespace fs = std::filesystem;
 
 const fs::path kPraat = "/usr/bin/praat";
-const fs::path kScript = fs::path(FACEWORK_SEGMENTATION_DATA_DIR) / "print_tiers.praat";
-
-fs::path TestDir() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const fs::path dir = fs::temp_directory_path() /
-                       (std::string("facework_praat_") + info->name() + "_" +
-                        std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+const fs::path kScript = SegmentationDataDir() / "print_tiers.praat";
 
 // Runs Praat on print_tiers.praat for the file; returns stdout and stderr and
 // sets *status to the exit status.
 std::string RunPraat(const fs::path& textgrid, int* status) {
-  const std::string command = StrCat(kPraat.string(), " --run '", kScript.string(), "' '",
-                                     textgrid.string(), "' 2>&1");
+  const std::string command = StrCat(kPraat.string(), " --run '", kScript.string(), "' '", textgrid.string(), "' 2>&1");
   FILE* pipe = ::popen(command.c_str(), "r");
   if (pipe == nullptr) {
     *status = -1;
@@ -61,15 +46,13 @@ std::string RunPraat(const fs::path& textgrid, int* status) {
 // What print_tiers.praat prints for doc, computed by us.
 std::string ExpectedPrintout(const TierDocument& doc) {
   const auto n = [](double x) { return FormatPraatNumber(x); };
-  std::string out = StrCat("grid ", n(doc.start_s()), " ", n(doc.end_s()), " ",
-                           doc.num_tiers(), "\n");
+  std::string out = StrCat("grid ", n(doc.start_s()), " ", n(doc.end_s()), " ", doc.num_tiers(), "\n");
   for (size_t i = 0; i < doc.num_tiers(); ++i) {
     if (doc.IsIntervalTier(i)) {
       const IntervalTier& tier = doc.interval_tier(i);
       out += StrCat("tier ", i + 1, " interval \"", tier.name(), "\" ", tier.size(), "\n");
       for (const Interval& interval : tier.intervals()) {
-        out += StrCat(n(interval.start_s), " ", n(interval.end_s), " \"", interval.label,
-                      "\"\n");
+        out += StrCat(n(interval.start_s), " ", n(interval.end_s), " \"", interval.label, "\"\n");
       }
     } else {
       const PointTier& tier = doc.point_tier(i);
@@ -93,8 +76,8 @@ TierDocument StressDocument() {
   times.erase(std::unique(times.begin(), times.end()), times.end());
   std::vector<std::string> labels;
   const std::vector<std::string> samples = {
-      "", "a", "say \"hi\"", "\"\"", "caf\u00e9", "\U0001F600 smile", "tab\there", "two\nlines",
-      "! not a comment", "<exists>", "12.5"};
+      "",          "a",          "say \"hi\"",      "\"\"",     "caf\u00e9", "\U0001F600 smile",
+      "tab\there", "two\nlines", "! not a comment", "<exists>", "12.5"};
   for (size_t i = 0; i + 1 < times.size(); ++i) labels.push_back(samples[i % samples.size()]);
 
   TierDocument doc(0.0, 3.0);
@@ -111,7 +94,7 @@ TEST(TextGridPraat, PraatReadsWhatWeWrite) {
     GTEST_SKIP() << kPraat << " is not installed (apt-get install praat); cannot compare with Praat";
   }
   ASSERT_TRUE(fs::exists(kScript)) << kScript;
-  const fs::path dir = TestDir();
+  const fs::path dir = TestDir("praat");
   const TierDocument doc = StressDocument();
   for (const TextGridFormat format : {TextGridFormat::kLong, TextGridFormat::kShort}) {
     const std::string which = format == TextGridFormat::kLong ? "long" : "short";
@@ -142,10 +125,10 @@ TEST(TextGridPraat, PraatReadsTheFixturesAsWeDo) {
   if (!fs::exists(kPraat)) {
     GTEST_SKIP() << kPraat << " is not installed (apt-get install praat); cannot compare with Praat";
   }
-  for (const char* name : {"praat_long.TextGrid", "praat_short.TextGrid",
-                           "praat_utf16_long.TextGrid", "praat_utf16_short.TextGrid"}) {
+  for (const char* name :
+       {"praat_long.TextGrid", "praat_short.TextGrid", "praat_utf16_long.TextGrid", "praat_utf16_short.TextGrid"}) {
     SCOPED_TRACE(name);
-    const fs::path path = fs::path(FACEWORK_SEGMENTATION_DATA_DIR) / name;
+    const fs::path path = SegmentationDataDir() / name;
     int status = 0;
     const std::string printout = RunPraat(path, &status);
     ASSERT_EQ(status, 0) << printout;

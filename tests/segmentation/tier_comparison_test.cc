@@ -8,20 +8,10 @@
 
 #include "core/error.h"
 #include "segmentation/phone_classes.h"
+#include "tests/segmentation/test_util.h"
 
 namespace facework {
 namespace {
-
-template <typename F>
-std::string ErrorMessage(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "expected facework::Error";
-  return "";
-}
 
 // A synthetic utterance with known lags: gesture boundaries are the acoustic
 // ones shifted by a known offset per boundary.

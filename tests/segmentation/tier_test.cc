@@ -8,25 +8,12 @@
 #include <vector>
 
 #include "core/error.h"
+#include "tests/segmentation/test_util.h"
 
 namespace facework {
 namespace {
 
-// Runs f, expects a facework::Error and returns its message.
-template <typename F>
-std::string ErrorMessage(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "expected facework::Error";
-  return "";
-}
-
-IntervalTier Phones() {
-  return IntervalTier::FromBoundaries("phones", {0.0, 0.1, 0.5, 1.2}, {"", "a", "b"});
-}
+IntervalTier Phones() { return IntervalTier::FromBoundaries("phones", {0.0, 0.1, 0.5, 1.2}, {"", "a", "b"}); }
 
 TEST(Interval, Duration) {
   const Interval interval{0.25, 1.0, "x"};
@@ -94,16 +81,26 @@ TEST(IntervalTier, IntervalAtMatchesLinearSearch) {
 
 TEST(IntervalTier, InvalidInput) {
   // Overlap, gap, zero and negative durations, NaN: each names tier and interval.
-  EXPECT_EQ(ErrorMessage([] { IntervalTier("ph", {{0, 1, "a"}, {0.9, 2, "b"}}); }),
+  EXPECT_EQ(ErrorMessage([] {
+              IntervalTier("ph", {{0, 1, "a"}, {0.9, 2, "b"}});
+            }),
             "tier \"ph\": interval 2: expected start_s = end_s of interval 1 (1), got 0.9 "
             "(overlap)");
-  EXPECT_EQ(ErrorMessage([] { IntervalTier("ph", {{0, 1, "a"}, {1.5, 2, "b"}}); }),
+  EXPECT_EQ(ErrorMessage([] {
+              IntervalTier("ph", {{0, 1, "a"}, {1.5, 2, "b"}});
+            }),
             "tier \"ph\": interval 2: expected start_s = end_s of interval 1 (1), got 1.5 (gap)");
-  EXPECT_EQ(ErrorMessage([] { IntervalTier("ph", {{0, 1, "a"}, {1, 1, "b"}}); }),
+  EXPECT_EQ(ErrorMessage([] {
+              IntervalTier("ph", {{0, 1, "a"}, {1, 1, "b"}});
+            }),
             "tier \"ph\": interval 2: expected end_s > start_s (1), got 1");
-  EXPECT_EQ(ErrorMessage([] { IntervalTier("ph", {{0, -1, "a"}}); }),
+  EXPECT_EQ(ErrorMessage([] {
+              IntervalTier("ph", {{0, -1, "a"}});
+            }),
             "tier \"ph\": interval 1: expected end_s > start_s (0), got -1");
-  EXPECT_EQ(ErrorMessage([] { IntervalTier("ph", {{std::nan(""), 1, "a"}}); }),
+  EXPECT_EQ(ErrorMessage([] {
+              IntervalTier("ph", {{std::nan(""), 1, "a"}});
+            }),
             "tier \"ph\": interval 1: expected a finite start_s, got nan");
   EXPECT_EQ(ErrorMessage([] {
               IntervalTier("ph", {{0, std::numeric_limits<double>::infinity(), "a"}});
@@ -111,7 +108,9 @@ TEST(IntervalTier, InvalidInput) {
             "tier \"ph\": interval 1: expected a finite end_s, got inf");
   // Adjacency is exact: 0.1 + 0.2 != 0.3.
   EXPECT_THROW(IntervalTier("ph", {{0, 0.1 + 0.2, "a"}, {0.3, 1, "b"}}), Error);
-  EXPECT_EQ(ErrorMessage([] { IntervalTier::FromBoundaries("w", {0, 1}, {"a", "b"}); }),
+  EXPECT_EQ(ErrorMessage([] {
+              IntervalTier::FromBoundaries("w", {0, 1}, {"a", "b"});
+            }),
             "tier \"w\": expected 3 boundaries for 2 labels, got 2");
   EXPECT_THROW(IntervalTier::FromBoundaries("w", {0, 2, 1}, {"a", "b"}), Error);
   EXPECT_THROW(IntervalTier::FromBoundaries("w", {}, {"a"}), Error);
@@ -132,11 +131,17 @@ TEST(PointTier, Nominal) {
 }
 
 TEST(PointTier, InvalidInput) {
-  EXPECT_EQ(ErrorMessage([] { PointTier("ev", {{0.5, "a"}, {0.5, "b"}}); }),
+  EXPECT_EQ(ErrorMessage([] {
+              PointTier("ev", {{0.5, "a"}, {0.5, "b"}});
+            }),
             "tier \"ev\": point 2: expected time_s > time_s of point 1 (0.5), got 0.5");
-  EXPECT_EQ(ErrorMessage([] { PointTier("ev", {{0.5, "a"}, {0.25, "b"}}); }),
+  EXPECT_EQ(ErrorMessage([] {
+              PointTier("ev", {{0.5, "a"}, {0.25, "b"}});
+            }),
             "tier \"ev\": point 2: expected time_s > time_s of point 1 (0.5), got 0.25");
-  EXPECT_EQ(ErrorMessage([] { PointTier("ev", {{std::nan(""), "a"}}); }),
+  EXPECT_EQ(ErrorMessage([] {
+              PointTier("ev", {{std::nan(""), "a"}});
+            }),
             "tier \"ev\": point 1: expected a finite time_s, got nan");
 }
 

@@ -1,7 +1,6 @@
 #include "segmentation/unit_inventory.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <filesystem>
 #include <string>
@@ -13,19 +12,12 @@
 #include "core/trajectory_io.h"
 #include "segmentation/mlf_io.h"
 #include "segmentation/textgrid_io.h"
+#include "tests/segmentation/test_util.h"
 
 namespace facework {
 namespace {
 
 namespace fs = std::filesystem;
-
-fs::path TestDir() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const fs::path dir =
-      fs::temp_directory_path() / (std::string("facework_units_") + info->name() + "_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  return dir;
-}
 
 // A session-wide trajectory at 100 Hz from t = 1 s whose channel "t" holds
 // each frame's time, so that a slice's content shows where it came from.
@@ -114,7 +106,8 @@ TEST(BuildUnitInventory, InvalidInput) {
 }
 
 TEST(WriteUnitInventory, Files) {
-  const fs::path dir = TestDir();
+  const fs::path root = TestDir("units");
+  const fs::path dir = root / "inventory";  // WriteUnitInventory creates the folder
   UnitInventoryOptions options;
   options.unit_trajectory_files = true;
   const UnitInventory inventory = BuildUnitInventory({Utterance("u1", 1.5), Utterance("u2", 2.5)}, options);
@@ -141,7 +134,7 @@ TEST(WriteUnitInventory, Files) {
   EXPECT_EQ(mlf[0].tiers.FindIntervalTier("gestural")->Labels(), inventory.utterances[0].gestural.Labels());
   const TierDocument tg = ReadTextGrid(dir / "textgrids/u2.TextGrid");
   EXPECT_EQ(*tg.FindIntervalTier("gestural"), inventory.utterances[1].gestural);
-  fs::remove_all(dir);
+  fs::remove_all(root);
 }
 
 }  // namespace

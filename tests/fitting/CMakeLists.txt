@@ -1,0 +1,2 @@
+facework_add_test(fitting candide_model DEPS facework::fitting)
+facework_add_test(fitting head_pose DEPS facework::fitting)
