@@ -8,18 +8,18 @@
 //  B. OpenCV's own stereo images (Debian's opencv-doc) against
 //     cv::stereoCalibrate with the same model and the same corners;
 //     targets: RMS within 0.01 px of OpenCV's, intrinsics within 1 %.
-//   bench_calibration_eval [--session DIR] [--stereo-dir DIR]
+//   bench_calibration_eval [--session DIR] [--stereo-dir DIR] [--bad-view-ratio R (0: off)]
+#include <Eigen/SVD>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <string>
-
-#include <Eigen/SVD>
 #include <nlohmann/json.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <string>
 
 #include "bench/alignment.h"
+#include "bench/stats.h"
 #include "capture/board.h"
 #include "capture/calibration_io.h"
 #include "capture/opencv_stereo_reference.h"
@@ -68,7 +68,7 @@ const char* Verdict(double value, double target) { return value <= target ? "pas
 // noise: what the calibration would give with a near-perfect detector, to
 // tell detection errors from the geometry of the views.
 std::vector<CameraViews> OracleViews(const std::vector<CameraViews>& detected, const fs::path& session_dir,
-                                     const BoardSpec& board, const Calibration& gt) {
+                                     const BoardSpec& board, const Calibration& gt, double noise_px = 0.15) {
   const nlohmann::json poses = JsonValue::ParseFile(session_dir / "ground_truth" / "board_poses.json");
   const std::vector<Eigen::Vector3d> corners = BoardCorners(board);
   Rng rng(99);
@@ -81,29 +81,60 @@ std::vector<CameraViews> OracleViews(const std::vector<CameraViews>& detected, c
       const Rigid3d world_from_board(Eigen::Quaterniond(r[0], r[1], r[2], r[3]), Eigen::Vector3d(t[0], t[1], t[2]));
       for (size_t k = 0; k < o.size(); ++k) {
         o.corners_px[k] = *camera.Project(world_from_board * corners[o.corner_ids[k]]) +
-                          Eigen::Vector2d(rng.Normal(0, 0.15), rng.Normal(0, 0.15));
+                          noise_px * Eigen::Vector2d(rng.Normal(), rng.Normal());
       }
     }
   }
   return out;
 }
 
-void Synthetic(const fs::path& session_dir) {
+// Detected corners against the true projections: the error of each corner,
+// and the mean error of each view (a bias shared by a view's corners moves the
+// calibration much more than noise does).
+void PrintCornerAccuracy(const std::vector<CameraViews>& detected, const std::vector<CameraViews>& truth) {
+  std::vector<double> errors, biases;
+  double worst_bias = 0.0;
+  std::string worst_view;
+  for (size_t c = 0; c < detected.size(); ++c) {
+    for (size_t v = 0; v < detected[c].observations.size(); ++v) {
+      const BoardObservation& d = detected[c].observations[v];
+      const BoardObservation& t = truth[c].observations[v];
+      Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+      for (size_t k = 0; k < d.size(); ++k) {
+        const Eigen::Vector2d e = d.corners_px[k] - t.corners_px[k];
+        errors.push_back(e.norm());
+        mean += e / static_cast<double>(d.size());
+      }
+      biases.push_back(mean.norm());
+      if (mean.norm() > worst_bias) worst_bias = mean.norm(), worst_view = detected[c].camera_id + " " + d.view;
+    }
+  }
+  std::printf(
+      "  corner error vs truth: median %.3f px, p95 %.3f px; per-view mean error (bias): median %.3f px, "
+      "p95 %.3f px, worst %.3f px (%s)\n",
+      Quantile(errors, 0.5), Quantile(errors, 0.95), Quantile(biases, 0.5), Quantile(biases, 0.95), worst_bias,
+      worst_view.c_str());
+}
+
+void Synthetic(const fs::path& session_dir, double bad_view_ratio) {
   const Session session = LoadSession(session_dir);
   const Calibration gt = ReadCalibration(session_dir / "ground_truth" / "calibration.json");
   RigCalibrationOptions options;
+  options.bad_view_ratio = bad_view_ratio;
   const std::vector<CameraViews> detected = DetectSessionBoards(session, 0, NullJob());
   const RigCalibrationResult result = CalibrateRig(session.calibration.board, detected, options, NullJob());
-  const RigCalibrationResult oracle =
-      CalibrateRig(session.calibration.board, OracleViews(detected, session_dir, session.calibration.board, gt),
-                   options, NullJob());
-  std::printf("A. virtual speaker session %s: %d corners, %d outliers dropped, RMS %.4f px\n",
-              session_dir.string().c_str(), result.num_corners, result.num_outliers, result.rms_px);
+  const RigCalibrationResult oracle = CalibrateRig(
+      session.calibration.board, OracleViews(detected, session_dir, session.calibration.board, gt), options, NullJob());
+  std::printf("A. virtual speaker session %s: %d corners, %d outliers dropped (%d views whole), RMS %.4f px\n",
+              session_dir.string().c_str(), result.num_corners, result.num_outliers, result.num_dropped_views,
+              result.rms_px);
+  std::vector<CameraViews> exact = OracleViews(detected, session_dir, session.calibration.board, gt, 0.0);
+  PrintCornerAccuracy(detected, exact);
   const Errors base = Worst(result.initial, gt, true, "OpenCV");
   const Errors ours = Worst(result.calibration, gt, true, "ours(BA)");
   const Errors ideal = Worst(oracle.calibration, gt, false, "oracle");
-  std::printf("  %-28s %12s %10s %14s %8s %8s\n", "worst over cameras", "OpenCV init", "ours (BA)",
-              "BA, true+0.15", "target", "verdict");
+  std::printf("  %-28s %12s %10s %14s %8s %8s\n", "worst over cameras", "OpenCV init", "ours (BA)", "BA, true+0.15",
+              "target", "verdict");
   const auto row = [](const char* what, double b, double o, double i, double target) {
     std::printf("  %-28s %12.4f %10.4f %14.4f %8.2f %8s\n", what, b, o, i, target, Verdict(o, target));
   };
@@ -126,10 +157,11 @@ void Stereo(const fs::path& dir) {
   RigCalibrationOptions options;
   options.outlier_px = 1e9;  // ours on the same corners, keeping them all
   const RigCalibrationResult ours = CalibrateRig(board, *views, options, NullJob());
-  std::printf("B. OpenCV stereo set (%zu pairs, %zu corners each): RMS  OpenCV stereoCalibrate %.5f px, ours %.5f px, "
-              "difference %.5f px (target <= 0.01): %s\n",
-              (*views)[0].observations.size(), (*views)[0].observations[0].size(), opencv.rms_px, ours.rms_px,
-              std::abs(ours.rms_px - opencv.rms_px), Verdict(std::abs(ours.rms_px - opencv.rms_px), 0.01));
+  std::printf(
+      "B. OpenCV stereo set (%zu pairs, %zu corners each): RMS  OpenCV stereoCalibrate %.5f px, ours %.5f px, "
+      "difference %.5f px (target <= 0.01): %s\n",
+      (*views)[0].observations.size(), (*views)[0].observations[0].size(), opencv.rms_px, ours.rms_px,
+      std::abs(ours.rms_px - opencv.rms_px), Verdict(std::abs(ours.rms_px - opencv.rms_px), 0.01));
   const char* names[] = {"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2"};
   double worst = 0;
   for (int c = 0; c < 2; ++c) {
@@ -143,8 +175,7 @@ void Stereo(const fs::path& dir) {
     }
   }
   std::printf("  worst intrinsic (fx fy cx cy) difference %.4f %% (target <= 1 %%): %s\n", worst, Verdict(worst, 1.0));
-  std::printf("  baseline: OpenCV %.3f mm, ours %.3f mm\n",
-              1000 * opencv.calibration.cameras[1].camera.Centre().norm(),
+  std::printf("  baseline: OpenCV %.3f mm, ours %.3f mm\n", 1000 * opencv.calibration.cameras[1].camera.Centre().norm(),
               1000 * ours.calibration.cameras[1].camera.Centre().norm());
 }
 
@@ -153,10 +184,12 @@ void Stereo(const fs::path& dir) {
 int main(int argc, char** argv) {
   fs::path session;
   fs::path stereo = OpenCvStereoDir();
+  double bad_view_ratio = RigCalibrationOptions{}.bad_view_ratio;
   for (int i = 1; i + 1 < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--session") session = argv[++i];
     if (a == "--stereo-dir") stereo = argv[++i];
+    if (a == "--bad-view-ratio") bad_view_ratio = std::stod(argv[++i]);
   }
   try {
     if (session.empty()) {
@@ -166,7 +199,7 @@ int main(int argc, char** argv) {
       options.num_utterances = 1;
       GenerateSession(session, options, NullJob());
     }
-    Synthetic(session);
+    Synthetic(session, bad_view_ratio);
     Stereo(stereo);
   } catch (const Error& e) {
     std::fprintf(stderr, "bench_calibration_eval: %s\n", e.what());

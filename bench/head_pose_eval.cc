@@ -19,6 +19,7 @@
 #include <filesystem>
 #include <string>
 
+#include "bench/stats.h"
 #include "capture/marker_set.h"
 #include "capture/session.h"
 #include "core/error.h"
@@ -29,12 +30,6 @@ namespace fs = std::filesystem;
 using namespace facework;
 
 namespace {
-
-double Quantile(std::vector<double> v, double q) {
-  if (v.empty()) return NAN;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<size_t>(q * v.size()))];
-}
 
 Rigid3d PoseAt(const Trajectory& t, int64_t f) {
   return Rigid3d(Eigen::Quaterniond(t.value(f, 0), t.value(f, 1), t.value(f, 2), t.value(f, 3)).normalized(),

@@ -23,6 +23,7 @@
 #include <string>
 
 #include "bench/alignment.h"
+#include "bench/stats.h"
 #include "bench/timing.h"
 #include "capture/gap_filling.h"
 #include "capture/rig_calibration.h"
@@ -36,12 +37,6 @@ namespace fs = std::filesystem;
 using namespace facework;
 
 namespace {
-
-double Quantile(std::vector<double> v, double q) {
-  if (v.empty()) return NAN;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<size_t>(q * v.size()))];
-}
 
 struct IdentityScore {
   int64_t labelled = 0, correct = 0, wrong = 0, other = 0, visible = 0;

@@ -15,13 +15,45 @@ double HueDistance(double a, double b) {
   return d > 180.0 ? 360.0 - d : d;
 }
 
-// A horizontal run of same-colour pixels and its weighted moments.
+// Weighted zeroth, first and second moments of a set of pixels.
+struct Moments {
+  double w = 0, wx = 0, wy = 0, wxx = 0, wyy = 0, wxy = 0;
+  int count = 0;
+  void Add(const Moments& m) {
+    w += m.w, wx += m.wx, wy += m.wy, wxx += m.wxx, wyy += m.wyy, wxy += m.wxy;
+    count += m.count;
+  }
+};
+
+// Centre, covariance (with the 1/12 of a uniform pixel) and shape of a blob.
+struct Shape {
+  double cx = 0, cy = 0, sxx = 0, syy = 0, sxy = 0;
+  double major = 0, minor = 0;  // eigenvalues of the covariance [px^2]
+  double roundness = 0;         // sqrt(minor / major)
+};
+
+Shape ShapeOf(const Moments& m) {
+  Shape s;
+  s.cx = m.wx / m.w, s.cy = m.wy / m.w;
+  s.sxx = m.wxx / m.w - s.cx * s.cx + 1.0 / 12, s.syy = m.wyy / m.w - s.cy * s.cy + 1.0 / 12;
+  s.sxy = m.wxy / m.w - s.cx * s.cy;
+  const double half_trace = 0.5 * (s.sxx + s.syy);
+  const double root = std::sqrt(std::max(0.0, half_trace * half_trace - (s.sxx * s.syy - s.sxy * s.sxy)));
+  s.major = half_trace + root, s.minor = std::max(0.0, half_trace - root);
+  s.roundness = s.major > 0 ? std::sqrt(s.minor / s.major) : 0.0;
+  return s;
+}
+
+// A horizontal run of same-colour pixels [x0, x1] of row y, a node of the
+// union-find forest of connected components. Its moments are the run's own
+// until the components are summed into their roots.
 struct Run {
-  int y, x0, x1;  // [x0, x1]
+  int y, x0, x1;
   int colour;
   int parent;
-  double w, wx, wy, wxx, wyy, wxy;
-  int count;
+  int next;        // the next run of the same component (a list from its root)
+  bool on_border;  // touches the image's border
+  Moments m;
 };
 
 int Find(std::vector<Run>& runs, int i) {
@@ -38,6 +70,158 @@ void Unite(std::vector<Run>& runs, int a, int b) {
   if (a == b) return;
   if (a > b) std::swap(a, b);
   runs[b].parent = a;
+}
+
+// A pixel of a blob being split: position and centroid weight.
+struct BlobPixel {
+  int x, y;
+  float w;
+};
+
+// Per-thread working memory, kept between calls: allocating it per frame
+// costs more (page faults) than the detection itself.
+struct Scratch {
+  std::vector<Run> runs;
+  std::vector<BlobPixel> pixels;
+  std::vector<double> profile, left_peak;
+  std::vector<int> roi_count;
+  std::vector<cv::Rect> rois;
+  std::vector<int> row_begin;
+  std::vector<cv::Range> pieces, spans;
+};
+
+Scratch& ThreadScratch() {
+  thread_local Scratch scratch;
+  return scratch;
+}
+
+// Reads of window rows are requested this many rows ahead, for windows of at
+// most kLongSpan pixels (the hardware prefetcher follows longer ones).
+constexpr int kPrefetchRows = 4;
+constexpr int kLongSpan = 256;
+
+inline void Prefetch(const uint8_t* p) {
+#if defined(__GNUC__) || defined(__clang__)
+  __builtin_prefetch(p);
+#else
+  (void)p;
+#endif
+}
+
+// A blob is split at most this many times over (into at most 2^depth beads).
+constexpr int kMaxSplitDepth = 2;
+
+void Emit(const BeadDetectorOptions& options, const Moments& m, const Shape& shape, int colour,
+          std::vector<BeadDetection>* out) {
+  if (shape.roundness < options.min_roundness) return;
+  BeadDetection d;
+  d.centre_px = Eigen::Vector2d(shape.cx, shape.cy);
+  d.colour = colour;
+  d.area_px = m.count;
+  d.roundness = shape.roundness;
+  d.confidence = std::min(1.0, shape.roundness * std::min(1.0, m.count / (3.0 * options.min_area_px)));
+  out->push_back(d);
+}
+
+// Emits the blob of pixels [begin, end), split first, recursively, at the
+// valleys of its width profile when it is elongated (several beads that
+// touch in the image).
+void SplitAndEmit(const BeadDetectorOptions& options, BlobPixel* begin, BlobPixel* end, int colour, int depth,
+                  std::vector<BeadDetection>* out) {
+  Moments m;
+  for (const BlobPixel* p = begin; p != end; ++p) {
+    const double w = p->w, x = p->x, y = p->y;
+    m.w += w, m.wx += w * x, m.wy += w * y, m.wxx += w * x * x, m.wyy += w * y * y, m.wxy += w * x * y;
+  }
+  m.count = static_cast<int>(end - begin);
+  const Shape shape = ShapeOf(m);
+  if (depth >= kMaxSplitDepth || shape.roundness >= options.split_roundness || m.count < 2 * options.min_area_px) {
+    Emit(options, m, shape, colour, out);
+    return;
+  }
+  // The blob's width along its major axis: pixel counts splatted linearly
+  // into 1-px bins of t = (p - centre) . axis. Two discs that touch give two
+  // humps with a valley between; one disc or a motion-blurred streak gives
+  // none.
+  const double angle = 0.5 * std::atan2(2.0 * shape.sxy, shape.sxx - shape.syy);
+  const double ex = std::cos(angle), ey = std::sin(angle);
+  double t_min = 1e300, t_max = -1e300;
+  for (const BlobPixel* p = begin; p != end; ++p) {
+    const double t = (p->x - shape.cx) * ex + (p->y - shape.cy) * ey;
+    t_min = std::min(t_min, t), t_max = std::max(t_max, t);
+  }
+  const int bins = static_cast<int>(t_max - t_min) + 3;
+  std::vector<double>& profile = ThreadScratch().profile;
+  profile.assign(bins, 0.0);
+  for (const BlobPixel* p = begin; p != end; ++p) {
+    const double u = (p->x - shape.cx) * ex + (p->y - shape.cy) * ey - t_min + 0.5;
+    const int k = static_cast<int>(u);
+    const double f = u - k;
+    profile[k] += 1.0 - f;
+    profile[k + 1] += f;
+  }
+  // The deepest valley relative to the lower of the highest peaks on its two
+  // sides.
+  int best = -1;
+  double best_ratio = options.split_valley;
+  std::vector<double>& left = ThreadScratch().left_peak;
+  left.resize(bins);
+  double peak = 0.0;
+  for (int k = 0; k < bins; ++k) left[k] = peak = std::max(peak, profile[k]);
+  peak = 0.0;
+  for (int k = bins - 1; k > 0; --k) {
+    peak = std::max(peak, profile[k]);
+    if (k + 1 >= bins) continue;
+    const double lower = std::min(left[k], peak);
+    if (lower <= 0 || profile[k] >= lower) continue;
+    const double ratio = profile[k] / lower;
+    if (ratio < best_ratio) {
+      best_ratio = ratio;
+      best = k;
+    }
+  }
+  if (best < 0) {
+    Emit(options, m, shape, colour, out);
+    return;
+  }
+  const double t_split = t_min + best - 0.5;
+  BlobPixel* middle = std::stable_partition(
+      begin, end, [&](const BlobPixel& p) { return (p.x - shape.cx) * ex + (p.y - shape.cy) * ey < t_split; });
+  if (middle - begin < options.min_area_px || end - middle < options.min_area_px) {
+    Emit(options, m, shape, colour, out);
+    return;
+  }
+  SplitAndEmit(options, begin, middle, colour, depth + 1, out);
+  SplitAndEmit(options, middle, end, colour, depth + 1, out);
+}
+
+// Drops the small blobs (under 3 min areas) that nearly touch a larger blob
+// of their colour: pieces of one bead that a specular highlight or an
+// occluding edge cut off. Blobs nearly touch when their centres are closer
+// than the sum of their equivalent radii sqrt(area / pi) plus one pixel.
+void DropFragments(const BeadDetectorOptions& options, std::vector<BeadDetection>* found) {
+  const double small_area = 3.0 * options.min_area_px;
+  std::vector<BeadDetection>& d = *found;
+  std::vector<bool> drop(d.size(), false);
+  bool any = false;
+  for (size_t i = 0; i < d.size(); ++i) {
+    if (d[i].area_px >= small_area) continue;
+    const double ri = std::sqrt(d[i].area_px / M_PI);
+    for (size_t j = 0; j < d.size(); ++j) {
+      if (j == i || d[j].colour != d[i].colour || d[j].area_px <= d[i].area_px) continue;
+      const double reach = ri + std::sqrt(d[j].area_px / M_PI) + 1.0;
+      if ((d[j].centre_px - d[i].centre_px).squaredNorm() < reach * reach) {
+        drop[i] = any = true;
+        break;
+      }
+    }
+  }
+  if (!any) return;
+  size_t kept = 0;
+  for (size_t i = 0; i < d.size(); ++i) {
+    if (!drop[i]) d[kept++] = d[i];
+  }
+  d.resize(kept);
 }
 
 }  // namespace
@@ -127,141 +311,233 @@ void BeadDetectorOptions::Check() const {
   if (!(min_roundness >= 0 && min_roundness <= 1)) {
     throw Error(StrCat("bead detector: min roundness must be in [0, 1], got ", min_roundness));
   }
+  if (!(rim_saturation >= 0 && core_saturation > rim_saturation && core_saturation <= 1)) {
+    throw Error(StrCat("bead detector: expected 0 <= rim saturation < core saturation <= 1, got ", rim_saturation,
+                       " and ", core_saturation));
+  }
+  if (!(split_roundness >= 0 && split_roundness <= 1)) {
+    throw Error(StrCat("bead detector: split roundness must be in [0, 1], got ", split_roundness));
+  }
+  if (!(split_valley > 0 && split_valley <= 1)) {
+    throw Error(StrCat("bead detector: split valley must be in (0, 1], got ", split_valley));
+  }
 }
 
 BeadDetector::BeadDetector(BeadColourModel model, BeadDetectorOptions options)
     : model_(std::move(model)), options_(options) {
   options_.Check();
   if (model_.hue_deg.empty()) throw Error("bead detector: the colour model has no colour");
-  for (int i = 0; i < kHueBins; ++i)
-    colour_of_hue_[i] = static_cast<int8_t>(model_.Classify((i + 0.5) * 360.0 / kHueBins));
+  // Bins -kHueBins / 6 .. kHueBins + kHueBins / 6, so that the sector arithmetic
+  // never wraps.
+  for (int i = 0; i < static_cast<int>(colour_of_hue_.size()); ++i) {
+    const int bin = (i - kHueBins / 6 + kHueBins) % kHueBins;
+    colour_of_hue_[i] = static_cast<int8_t>(model_.Classify((bin + 0.5) * 360.0 / kHueBins));
+  }
+  // Hue bin of a pixel without division: a sector of 60 degrees holds
+  // k = kHueBins / 6 bins, and bin = sector start + floor(k n / c), with n / c
+  // in [-1, 1] the HSV ratio. k n / c is either an integer or at least 1 / c
+  // >= 1 / 255 from one, and n * ceil(2^16 k / c) / 2^16 overestimates it by
+  // less than 255 / 2^16 < 1 / 255, so its floor is exact for n >= 0; for
+  // n < 0, the ceiling of -n * floor(2^16 k / c) / 2^16 is exact likewise.
+  constexpr int kBinsPerSector = kHueBins / 6;
+  for (int c = 1; c < 256; ++c) {
+    hue_scale_up_[c] = (kBinsPerSector * 65536 + c - 1) / c;
+    hue_scale_down_[c] = kBinsPerSector * 65536 / c;
+    inverse_[c] = 1.0f / static_cast<float>(c);
+  }
+  rim_saturation_ = static_cast<float>(options_.rim_saturation);
+  saturation_ramp_ = static_cast<float>(1.0 / (options_.core_saturation - options_.rim_saturation));
 }
 
-int BeadDetector::ColourOf(const uint8_t* bgr) const {
-  const double hue = HueDegrees(bgr[0], bgr[1], bgr[2]);
-  return colour_of_hue_[std::min(kHueBins - 1, static_cast<int>(hue * (kHueBins / 360.0)))];
+int BeadDetector::ClassifyPixel(int b, int g, int r) const {
+  const int mx = std::max({b, g, r}), mn = std::min({b, g, r});
+  return mx - mn >= options_.min_chroma ? ColourOf(b, g, r, mx, mx - mn) : -1;
 }
 
-double BeadDetector::Weight(const uint8_t* bgr, int chroma) const {
+inline int BeadDetector::ColourOf(int b, int g, int r, int mx, int chroma) const {
+  // The same sector choice as HueDegrees (red first, then green), written as
+  // selects: yellow and magenta pixels alternate between two maxima, which a
+  // branch would mispredict.
+  const bool red = mx == r, green = !red && mx == g;
+  const int numerator = red ? g - b : (green ? b - r : r - g);
+  const int start = red ? 0 : (green ? kHueBins / 3 : 2 * kHueBins / 3);
+  // floor(kHueBins / 6 * numerator / chroma), exactly (see the constructor);
+  // the table starts one sector before bin 0, so that nothing wraps.
+  const int up = (numerator * hue_scale_up_[chroma]) >> 16;
+  const int down = -((-numerator * hue_scale_down_[chroma] + 65535) >> 16);
+  return colour_of_hue_[kHueBins / 6 + start + (numerator >= 0 ? up : down)];
+}
+
+inline float BeadDetector::PixelWeight(int mx, int chroma) const {
   switch (options_.weight) {
     case BeadDetectorOptions::Weight::kUniform:
-      return 1.0;
+      return 1.0f;
     case BeadDetectorOptions::Weight::kSaturation: {
-      const double s = static_cast<double>(chroma) / std::max({bgr[0], bgr[1], bgr[2]});
-      return std::clamp((s - options_.rim_saturation) / (options_.core_saturation - options_.rim_saturation), 0.05,
-                        1.0);
+      const float s = static_cast<float>(chroma) * inverse_[mx];
+      return std::clamp((s - rim_saturation_) * saturation_ramp_, 0.05f, 1.0f);
     }
     case BeadDetectorOptions::Weight::kChroma:
     default:
-      return chroma - options_.min_chroma + 1;
+      return static_cast<float>(chroma - options_.min_chroma + 1);
   }
 }
 
-void BeadDetector::DetectInSpans(const cv::Mat& bgr, const std::vector<Span>& spans, const std::vector<int>& row_spans,
+void BeadDetector::DetectInSpans(const cv::Mat& bgr, const cv::Range* spans, const int* row_spans,
                                  std::vector<BeadDetection>* out) const {
   const int threshold = options_.min_chroma;
-  std::vector<Run> runs;
+  std::vector<Run>& runs = ThreadScratch().runs;
+  runs.clear();
   size_t previous_begin = 0, previous_end = 0;
-  for (int y = 0; y + 1 < static_cast<int>(row_spans.size()); ++y) {
-    const uint8_t* row = bgr.ptr<uint8_t>(y);
+  for (int y = 0; y < bgr.rows; ++y) {
+    // Windows are short pieces of many rows, scattered in memory: ask for
+    // the pieces of a few rows ahead so their reads overlap (the hardware
+    // prefetcher only follows long runs).
+    if (y + kPrefetchRows < bgr.rows) {
+      const uint8_t* ahead = bgr.ptr<uint8_t>(y + kPrefetchRows);
+      for (int s = row_spans[y + kPrefetchRows]; s < row_spans[y + kPrefetchRows + 1]; ++s) {
+        if (spans[s].end - spans[s].start > kLongSpan) continue;
+        for (int b = 3 * spans[s].start; b < 3 * spans[s].end + 63; b += 64) Prefetch(ahead + b);
+        Prefetch(ahead + 3 * spans[s].end - 1);
+      }
+    }
     const size_t row_begin = runs.size();
+    if (row_spans[y] == row_spans[y + 1]) {
+      previous_begin = previous_end = row_begin;
+      continue;
+    }
+    const uint8_t* row = bgr.ptr<uint8_t>(y);
+    size_t above = previous_begin;  // first run of the previous row that may touch the next run
+    int row_consumed = -3;          // the last pixel tested in this row's earlier spans
     for (int s = row_spans[y]; s < row_spans[y + 1]; ++s) {
-      const Span& span = spans[s];
+      const cv::Range& span = spans[s];
       // Seeds are tested on even columns in every mode, so a window sees the
       // same runs as the full frame.
-      int x = span.begin & ~1;
+      int x = std::max(span.start & ~1, row_consumed + 1);
       const int x_end = span.end;
-      int consumed = x - 2;  // the last pixel already in a run or rejected
+      int consumed = std::max(x - 2, row_consumed);  // the last pixel already in a run or rejected
       while (x < x_end) {
         // The full-frame work: skip pixels of low chroma, testing every other
         // one (a bead is several pixels wide) and stepping back one pixel when
         // a run may have started just before.
         const uint8_t* p = row + 3 * x;
-        const int mx = std::max({p[0], p[1], p[2]});
-        const int mn = std::min({p[0], p[1], p[2]});
-        if (mx - mn < threshold) {
+        int mx = std::max({p[0], p[1], p[2]});
+        int chroma = mx - std::min({p[0], p[1], p[2]});
+        if (chroma < threshold) {
           consumed = x;
           x += 2;
           continue;
         }
-        const int colour = ColourOf(p);
+        const int colour = ColourOf(p[0], p[1], p[2], mx, chroma);
         if (colour < 0) {
           consumed = x;
           x += 2;
           continue;
         }
         if (x - 1 > consumed && x >= 1) {
-          const uint8_t* b = row + 3 * (x - 1);
-          const int cb = std::max({b[0], b[1], b[2]}) - std::min({b[0], b[1], b[2]});
-          if (cb >= threshold && ColourOf(b) == colour) --x;
-        }
-        Run run{y, x, x, colour, static_cast<int>(runs.size()), 0, 0, 0, 0, 0, 0, 0};
-        while (x < x_end) {
-          const uint8_t* q = row + 3 * x;
-          const int c = std::max({q[0], q[1], q[2]}) - std::min({q[0], q[1], q[2]});
-          if (c < threshold || ColourOf(q) != colour) break;
-          const double w = Weight(q, c);
-          run.w += w;
-          run.wx += w * x;
-          run.wy += w * y;
-          run.wxx += w * x * static_cast<double>(x);
-          run.wyy += w * y * static_cast<double>(y);
-          run.wxy += w * x * static_cast<double>(y);
-          run.count++;
-          run.x1 = x;
-          ++x;
-        }
-        consumed = x;  // the pixel that ended the run was tested too
-        runs.push_back(run);
-        // 8-connected to same-colour runs of the previous row.
-        for (size_t j = previous_begin; j < previous_end; ++j) {
-          const Run& above = runs[j];
-          if (above.colour == colour && above.x0 <= run.x1 + 1 && above.x1 >= run.x0 - 1) {
-            Unite(runs, static_cast<int>(j), static_cast<int>(runs.size() - 1));
+          const uint8_t* q = p - 3;
+          const int mb = std::max({q[0], q[1], q[2]});
+          const int cb = mb - std::min({q[0], q[1], q[2]});
+          if (cb >= threshold && ColourOf(q[0], q[1], q[2], mb, cb) == colour) {
+            --x;
+            mx = mb, chroma = cb;
           }
         }
+        // Moments about the run's first pixel in float (small numbers), made
+        // absolute in double when the run ends.
+        const int x0 = x;
+        float w = 0.0f, wx = 0.0f, wxx = 0.0f;
+        while (true) {
+          const float pw = PixelWeight(mx, chroma);
+          const float dx = static_cast<float>(x - x0);
+          w += pw;
+          wx += pw * dx;
+          wxx += pw * dx * dx;
+          if (++x >= x_end) break;
+          const uint8_t* q = row + 3 * x;
+          mx = std::max({q[0], q[1], q[2]});
+          chroma = mx - std::min({q[0], q[1], q[2]});
+          if (chroma < threshold || ColourOf(q[0], q[1], q[2], mx, chroma) != colour) break;
+        }
+        consumed = x;  // the pixel that ended the run was tested too
+        Run run;
+        run.y = y, run.x0 = x0, run.x1 = x - 1;
+        run.colour = colour;
+        run.parent = static_cast<int>(runs.size());
+        run.next = -1;
+        run.on_border = y == 0 || y == bgr.rows - 1 || x0 == 0 || x == bgr.cols;
+        const double sx = x0, sy = y, dw = w, dwx = wx, dwxx = wxx;
+        run.m.w = dw;
+        run.m.wx = dwx + sx * dw;
+        run.m.wy = sy * dw;
+        run.m.wxx = dwxx + 2.0 * sx * dwx + sx * sx * dw;
+        run.m.wyy = sy * sy * dw;
+        run.m.wxy = sy * run.m.wx;
+        run.m.count = x - x0;
+        runs.push_back(run);
+        // 8-connected to same-colour runs of the previous row. Both rows'
+        // runs are sorted by x, so one pointer walks the previous row.
+        while (above < previous_end && runs[above].x1 < run.x0 - 1) ++above;
+        for (size_t j = above; j < previous_end && runs[j].x0 <= run.x1 + 1; ++j) {
+          if (runs[j].colour == colour) Unite(runs, static_cast<int>(j), static_cast<int>(runs.size() - 1));
+        }
       }
+      row_consumed = consumed;
     }
     previous_begin = row_begin;
     previous_end = runs.size();
   }
-  // Sum the runs of each component into its root.
+  // Sum the runs of each component into its root and chain them into a list
+  // (in run order, so the list is the same in both modes).
   for (size_t i = 0; i < runs.size(); ++i) {
     const int root = Find(runs, static_cast<int>(i));
     if (root == static_cast<int>(i)) continue;
-    Run& r = runs[root];
-    const Run& s = runs[i];
-    r.w += s.w, r.wx += s.wx, r.wy += s.wy, r.wxx += s.wxx, r.wyy += s.wyy, r.wxy += s.wxy;
-    r.count += s.count;
+    runs[i].parent = root;  // Find only halves the path
+    runs[root].m.Add(runs[i].m);
+    runs[root].on_border |= runs[i].on_border;
   }
+  for (int i = static_cast<int>(runs.size()) - 1; i >= 0; --i) {
+    const int root = runs[i].parent;  // the root, set by the loop above
+    if (root == i) continue;
+    runs[i].next = runs[root].next;
+    runs[root].next = i;
+  }
+  std::vector<BlobPixel>& pixels = ThreadScratch().pixels;
   for (size_t i = 0; i < runs.size(); ++i) {
     const Run& r = runs[i];
-    if (r.parent != static_cast<int>(i) || r.w <= 0) continue;
-    if (r.count < options_.min_area_px || r.count > options_.max_area_px) continue;
-    const double cx = r.wx / r.w, cy = r.wy / r.w;
-    const double sxx = r.wxx / r.w - cx * cx + 1.0 / 12, syy = r.wyy / r.w - cy * cy + 1.0 / 12;
-    const double sxy = r.wxy / r.w - cx * cy;
-    const double half_trace = 0.5 * (sxx + syy);
-    const double root = std::sqrt(std::max(0.0, half_trace * half_trace - (sxx * syy - sxy * sxy)));
-    const double major = half_trace + root, minor = std::max(0.0, half_trace - root);
-    const double roundness = major > 0 ? std::sqrt(minor / major) : 0.0;
-    if (roundness < options_.min_roundness) continue;
-    BeadDetection d;
-    d.centre_px = Eigen::Vector2d(cx, cy);
-    d.colour = r.colour;
-    d.area_px = r.count;
-    d.roundness = roundness;
-    d.confidence = std::min(1.0, roundness * std::min(1.0, r.count / (3.0 * options_.min_area_px)));
-    out->push_back(d);
+    if (r.parent != static_cast<int>(i) || r.m.w <= 0) continue;
+    if (r.m.count < options_.min_area_px || r.m.count > options_.max_area_px) continue;
+    if (r.on_border && options_.reject_border_blobs) continue;
+    const Shape shape = ShapeOf(r.m);
+    if (shape.roundness >= options_.split_roundness || r.m.count < 2 * options_.min_area_px) {
+      Emit(options_, r.m, shape, r.colour, out);
+      continue;
+    }
+    // Perhaps several beads that touch: split at the valleys of the blob's
+    // width profile, with the pixels and weights read again.
+    pixels.clear();
+    for (int k = static_cast<int>(i); k >= 0; k = runs[k].next) {
+      const uint8_t* row = bgr.ptr<uint8_t>(runs[k].y);
+      for (int x = runs[k].x0; x <= runs[k].x1; ++x) {
+        const uint8_t* q = row + 3 * x;
+        const int mx = std::max({q[0], q[1], q[2]});
+        pixels.push_back({x, runs[k].y, PixelWeight(mx, mx - std::min({q[0], q[1], q[2]}))});
+      }
+    }
+    SplitAndEmit(options_, pixels.data(), pixels.data() + pixels.size(), r.colour, 0, out);
   }
+  if (options_.drop_fragments) DropFragments(options_, out);
 }
 
 std::vector<BeadDetection> BeadDetector::Detect(const cv::Mat& bgr) const {
   FACEWORK_CHECK(bgr.type() == CV_8UC3);
-  std::vector<int> row_begin(bgr.rows + 1);
+  Scratch& scratch = ThreadScratch();
+  std::vector<cv::Range>& spans = scratch.spans;
+  std::vector<int>& row_begin = scratch.row_begin;
+  spans.assign(bgr.rows, cv::Range(0, bgr.cols));
+  row_begin.resize(bgr.rows + 1);
   for (int y = 0; y <= bgr.rows; ++y) row_begin[y] = y;
   std::vector<BeadDetection> out;
-  DetectInSpans(bgr, std::vector<Span>(bgr.rows, Span{0, bgr.cols}), row_begin, &out);
+  DetectInSpans(bgr, spans.data(), row_begin.data(), &out);
   return out;
 }
 
@@ -269,32 +545,65 @@ std::vector<BeadDetection> BeadDetector::DetectInRois(const cv::Mat& bgr, const 
   FACEWORK_CHECK(bgr.type() == CV_8UC3);
   // The union of the windows as sorted, disjoint spans per row, so that each
   // pixel is scanned once and a bead inside overlapping windows is one blob.
-  struct RowSpan {
-    int y, begin, end;
-  };
-  std::vector<RowSpan> pieces;
+  // The windows, clipped and sorted by left edge once, are bucketed by row
+  // (a stable counting sort, so each row's pieces come sorted) and each
+  // row's pieces merged. No full-frame pass, no allocation once the thread's
+  // buffers have grown.
+  Scratch& scratch = ThreadScratch();
+  std::vector<cv::Rect>& clipped = scratch.rois;
+  std::vector<int>& row_begin = scratch.row_begin;
+  std::vector<cv::Range>& pieces = scratch.pieces;
+  std::vector<cv::Range>& spans = scratch.spans;
   const cv::Rect image(0, 0, bgr.cols, bgr.rows);
+  clipped.clear();
   for (const cv::Rect& r : rois) {
     const cv::Rect c = r & image;
-    for (int y = c.y; y < c.y + c.height; ++y) pieces.push_back({y, c.x, c.x + c.width});
+    if (!c.empty()) clipped.push_back(c);
   }
-  std::sort(pieces.begin(), pieces.end(),
-            [](const RowSpan& a, const RowSpan& b) { return a.y != b.y ? a.y < b.y : a.begin < b.begin; });
-  std::vector<Span> spans;
-  std::vector<int> row_begin(bgr.rows + 1, 0);
-  int last_y = -1;
-  for (const RowSpan& p : pieces) {
-    if (p.y == last_y && p.begin <= spans.back().end) {
-      spans.back().end = std::max(spans.back().end, p.end);
-      continue;
-    }
-    spans.push_back({p.begin, p.end});
-    row_begin[p.y + 1]++;
-    last_y = p.y;
-  }
-  for (int y = 0; y < bgr.rows; ++y) row_begin[y + 1] += row_begin[y];
   std::vector<BeadDetection> out;
-  DetectInSpans(bgr, spans, row_begin, &out);
+  if (clipped.empty()) return out;
+  std::sort(clipped.begin(), clipped.end(),
+            [](const cv::Rect& a, const cv::Rect& b) { return a.x != b.x ? a.x < b.x : a.width > b.width; });
+  // Pieces per row, as differences, then as counts, then as bucket starts.
+  row_begin.assign(bgr.rows + 1, 0);
+  for (const cv::Rect& c : clipped) {
+    row_begin[c.y]++;
+    if (c.y + c.height < bgr.rows) row_begin[c.y + c.height]--;
+  }
+  int active = 0, total = 0;
+  for (int y = 0; y < bgr.rows; ++y) {
+    active += row_begin[y];
+    row_begin[y] = total;
+    total += active;
+  }
+  row_begin[bgr.rows] = total;
+  pieces.resize(total);
+  std::vector<int>& fill = scratch.roi_count;
+  fill.assign(row_begin.begin(), row_begin.end() - 1);
+  for (const cv::Rect& c : clipped) {
+    for (int y = c.y; y < c.y + c.height; ++y) pieces[fill[y]++] = cv::Range(c.x, c.x + c.width);
+  }
+  // Merge each row's pieces into disjoint spans, in place of the bucket
+  // starts (a row's spans never outnumber its pieces).
+  spans.clear();
+  int piece = 0;
+  for (int y = 0; y < bgr.rows; ++y) {
+    const int piece_end = row_begin[y + 1];
+    row_begin[y] = static_cast<int>(spans.size());
+    if (piece < piece_end) {
+      spans.push_back(pieces[piece]);
+      for (++piece; piece < piece_end; ++piece) {
+        const cv::Range& p = pieces[piece];
+        if (p.start <= spans.back().end) {
+          spans.back().end = std::max(spans.back().end, p.end);
+        } else {
+          spans.push_back(p);
+        }
+      }
+    }
+  }
+  row_begin[bgr.rows] = static_cast<int>(spans.size());
+  DetectInSpans(bgr, spans.data(), row_begin.data(), &out);
   return out;
 }
 

@@ -44,10 +44,10 @@ struct BeadColourModel {
 };
 
 struct BeadDetectorOptions {
-  int min_chroma = 70;         // max - min of B, G, R for a bead pixel
-  double min_area_px = 6.0;    // blobs outside [min, max] area are not beads
+  int min_chroma = 70;       // max - min of B, G, R for a bead pixel
+  double min_area_px = 6.0;  // blobs outside [min, max] area are not beads
   double max_area_px = 400.0;
-  double min_roundness = 0.35; // minor/major axis ratio
+  double min_roundness = 0.35;  // minor/major axis ratio
   // How pixels weigh in the centroid: by chroma above the threshold, by
   // saturation ramped from rim_saturation to core_saturation (independent of
   // shading), or all alike.
@@ -55,15 +55,36 @@ struct BeadDetectorOptions {
   Weight weight = Weight::kSaturation;
   double rim_saturation = 0.30;
   double core_saturation = 0.65;
+  // Beads of one colour that touch in the image (neighbours on the lips,
+  // one bead partly in front of another) make one blob. A blob less round
+  // than `split_roundness` is cut across its major axis at the deepest valley
+  // of its width profile when the valley is at most `split_valley` times the
+  // lower of the peaks on its sides; each part is tested again (up to four
+  // beads). Two equal discs whose centres are d apart have a valley of
+  // sqrt(1 - (d / 2r)^2), so 0.8 splits them from d = 1.2 r, while one disc
+  // or a motion-blurred streak has no valley. split_roundness 0 disables it.
+  double split_roundness = 0.8;
+  double split_valley = 0.8;
+  // A blob that touches the image's border is cut by it: its centroid is not
+  // the bead's, and what enters there is often no bead (the collar, clothes).
+  // When true such blobs are not reported.
+  bool reject_border_blobs = true;
+  // Drop small blobs (under 3 min_area_px) that nearly touch a larger blob of
+  // their colour: pieces of one bead cut off by a specular highlight or an
+  // occluding edge (centres closer than the sum of the equivalent radii
+  // sqrt(area / pi) + 1 px).
+  bool drop_fragments = true;
   void Check() const;
 };
 
 // Finds coloured beads: chroma threshold (one pass over the pixels, the only
-// full-frame work), hue classification of the few chromatic pixels,
-// connected components of each colour by run-length union-find, then a
-// centroid weighted by each pixel's chroma above the threshold (so the
-// anti-aliased rim counts in proportion), and size and roundness filters.
-// Thread-safe: Detect may be called from several threads.
+// full-frame work, testing every other pixel), hue classification of the few
+// chromatic pixels (integer arithmetic and tables, no division), connected
+// components of each colour by run-length union-find, a centroid weighted by
+// each pixel's saturation (so the anti-aliased rim counts in proportion),
+// the split of blobs of beads that touch, and size and roundness filters.
+// Thread-safe: Detect may be called from several threads (working memory is
+// per thread and reused between calls).
 class BeadDetector {
  public:
   BeadDetector(BeadColourModel model, BeadDetectorOptions options);
@@ -73,23 +94,35 @@ class BeadDetector {
   // Only inside the given windows (clipped to the image; overlapping windows
   // are merged so no bead is found twice). A bead cut by a window's edge is
   // found cut, so windows should hold a bead and its motion with a margin.
+  // The work is proportional to the windows' area: no full-frame pass. A
+  // blob wholly inside the windows is found exactly as by Detect.
   std::vector<BeadDetection> DetectInRois(const cv::Mat& bgr, const std::vector<cv::Rect>& rois) const;
+
+  // Palette index of one pixel as the detector classifies it: -1 when its
+  // chroma is below the threshold or its hue is skin's or no colour's.
+  // Equals model().Classify() of the centre of the pixel's hue bin
+  // (kHueBins over 360 degrees).
+  int ClassifyPixel(int b, int g, int r) const;
 
   const BeadColourModel& model() const { return model_; }
 
- private:
-  struct Span {
-    int begin, end;  // pixels [begin, end) of a row
-  };
-  // Spans of row y are spans[row_begin[y] .. row_begin[y + 1]), sorted and
-  // disjoint.
-  void DetectInSpans(const cv::Mat& bgr, const std::vector<Span>& spans, const std::vector<int>& row_begin,
-                     std::vector<BeadDetection>* out) const;
-  double Weight(const uint8_t* bgr, int chroma) const;
-  // Palette index of a chromatic pixel, through a table of hue bins.
-  int ColourOf(const uint8_t* bgr) const;
   static constexpr int kHueBins = 720;
-  std::array<int8_t, kHueBins> colour_of_hue_{};
+
+ private:
+  // Spans (pixels [start, end) of a row) of row y are spans[row_begin[y] ..
+  // row_begin[y + 1]), sorted and disjoint; row_begin has bgr.rows + 1
+  // entries.
+  void DetectInSpans(const cv::Mat& bgr, const cv::Range* spans, const int* row_begin,
+                     std::vector<BeadDetection>* out) const;
+  // Palette index of a pixel of the given max and chroma (> 0), or -1.
+  int ColourOf(int b, int g, int r, int max, int chroma) const;
+  // Centroid weight of a pixel of the given max and chroma.
+  float PixelWeight(int max, int chroma) const;
+  std::array<int8_t, kHueBins + kHueBins / 3 + 1> colour_of_hue_{};  // hue bins -kHueBins / 6 .. 7 kHueBins / 6
+  std::array<int32_t, 256> hue_scale_up_{};                          // ceil(kHueBins / 6 * 2^16 / chroma)
+  std::array<int32_t, 256> hue_scale_down_{};                        // floor(kHueBins / 6 * 2^16 / chroma)
+  std::array<float, 256> inverse_{};                                 // 1 / v
+  float rim_saturation_ = 0.0f, saturation_ramp_ = 0.0f;
   BeadColourModel model_;
   BeadDetectorOptions options_;
 };

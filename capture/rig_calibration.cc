@@ -84,6 +84,9 @@ void RigCalibrationOptions::Check() const {
   if (min_views_per_camera < 1) throw Error(StrCat("calibration: min views per camera must be >= 1, got ", min_views_per_camera));
   if (!(huber_px > 0) || !(outlier_px > 0)) throw Error("calibration: the Huber and outlier thresholds must be > 0");
   if (max_iterations < 1) throw Error("calibration: max iterations must be >= 1");
+  if (!(bad_view_ratio == 0 || bad_view_ratio >= 1) || !(bad_view_floor_px >= 0)) {
+    throw Error("calibration: bad_view_ratio must be 0 (off) or >= 1, and bad_view_floor_px >= 0");
+  }
 }
 
 RigCalibrationResult CalibrateRig(const BoardSpec& board, const std::vector<CameraViews>& cameras,
@@ -288,10 +291,44 @@ RigCalibrationResult CalibrateRig(const BoardSpec& board, const std::vector<Came
   std::nth_element(norms.begin(), norms.begin() + static_cast<long>(norms.size() / 2), norms.end());
   const double robust_scale = norms.empty() ? 0.0 : 1.4826 * norms[norms.size() / 2];
   const double threshold = std::max(options.outlier_px, 4.0 * robust_scale);
-  for (size_t i = 0; i < residuals.size(); ++i) {
-    inlier[i] = residual_norm(i) <= threshold;
-    result.num_outliers += !inlier[i];
+  for (size_t i = 0; i < residuals.size(); ++i) inlier[i] = residual_norm(i) <= threshold;
+  if (options.bad_view_ratio > 0) {
+    // Per camera and view: the RMS of the inliers; views far above the
+    // camera's median are dropped, worst first, while enough remain.
+    std::map<std::pair<int, int>, std::pair<double, int>> sums;
+    for (size_t i = 0; i < residuals.size(); ++i) {
+      if (!inlier[i]) continue;
+      const double e = residual_norm(i);
+      auto& [sum, count] = sums[{residuals[i].camera, residuals[i].view}];
+      sum += e * e;
+      ++count;
+    }
+    std::vector<std::vector<std::pair<double, int>>> views_of_camera(num_cameras);
+    for (const auto& [key, value] : sums) {
+      views_of_camera[key.first].emplace_back(std::sqrt(value.first / value.second), key.second);
+    }
+    std::set<std::pair<int, int>> dropped;
+    for (int c = 0; c < num_cameras; ++c) {
+      std::vector<std::pair<double, int>>& views = views_of_camera[c];
+      if (views.empty()) continue;
+      std::vector<double> rms;
+      for (const auto& v : views) rms.push_back(v.first);
+      std::nth_element(rms.begin(), rms.begin() + static_cast<long>(rms.size() / 2), rms.end());
+      const double limit = std::max(options.bad_view_floor_px, options.bad_view_ratio * rms[rms.size() / 2]);
+      std::sort(views.rbegin(), views.rend());
+      size_t kept = views.size();
+      for (const auto& [r, view] : views) {
+        if (r <= limit || static_cast<int>(kept) <= options.min_views_per_camera) break;
+        dropped.insert({c, view});
+        --kept;
+      }
+    }
+    for (size_t i = 0; i < residuals.size(); ++i) {
+      if (dropped.count({residuals[i].camera, residuals[i].view})) inlier[i] = false;
+    }
+    result.num_dropped_views = static_cast<int>(dropped.size());
   }
+  for (size_t i = 0; i < residuals.size(); ++i) result.num_outliers += !inlier[i];
   solve(false);
   job.Advance();
   // 4. Quality figures.

@@ -31,6 +31,14 @@ struct RigCalibrationOptions {
   // 4 x the robust RMS) are dropped and the rig is adjusted again without a
   // robust loss (the maximum-likelihood estimate on the inliers).
   double outlier_px = 2.0;
+  // A camera's view whose RMS (after the robust pass) exceeds both this many
+  // times the camera's median view RMS and bad_view_floor_px is dropped
+  // whole: its corners are off together (blur, a bad interpolation), which
+  // per-corner rejection cannot see. A camera keeps at least
+  // min_views_per_camera views. 0 disables. 2 was the better of 2, 2.5 and 3
+  // on two sample sessions (docs/RESULTS.md).
+  double bad_view_ratio = 2.0;
+  double bad_view_floor_px = 0.3;
   int max_iterations = 200;
   int threads = 0;                // 0: all cores
   void Check() const;
@@ -45,7 +53,8 @@ struct RigCalibrationResult {
   std::vector<std::optional<Rigid3d>> world_from_board;
   double rms_px = 0.0;          // over all inlier corners: sqrt(mean |e|^2)
   int num_corners = 0;          // corner observations used
-  int num_outliers = 0;         // dropped after the robust pass
+  int num_outliers = 0;         // dropped after the robust pass (with the dropped views' corners)
+  int num_dropped_views = 0;    // camera views dropped whole (bad_view_ratio)
   // Before the bundle adjustment: OpenCV's per-camera calibrateCamera and
   // the extrinsics chained through shared views (the baseline).
   Calibration initial;

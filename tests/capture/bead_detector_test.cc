@@ -2,7 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include "core/error.h"
+#include "core/parallel.h"
 #include "samples/bead_layout.h"
 #include "samples/camera_rig.h"
 #include "samples/renderer.h"
@@ -27,7 +30,8 @@ Frame Render(double azimuth_deg, double jaw, uint64_t seed) {
   camera.height = 480;
   camera.intrinsics = CameraIntrinsics(1116, 1114, 321, 238, -0.12, 0.08, 2e-4, -3e-4, 0);
   const double a = azimuth_deg * M_PI / 180;
-  camera.world_from_camera = LookAt(Eigen::Vector3d(0.5 * std::sin(a), -0.03, 0.5 * std::cos(a)), Eigen::Vector3d(0, -0.03, 0.01));
+  camera.world_from_camera =
+      LookAt(Eigen::Vector3d(0.5 * std::sin(a), -0.03, 0.5 * std::cos(a)), Eigen::Vector3d(0, -0.03, 0.01));
   FaceParams p = FaceParams::Zero();
   p[kJawOpen] = jaw;
   FaceScene scene;
@@ -122,6 +126,168 @@ TEST(BeadDetector, RoiModeFindsWhatTheFullFrameFinds) {
   EXPECT_TRUE(detector.DetectInRois(f.image, {cv::Rect(-50, -50, 10, 10)}).empty());
 }
 
+// A grey image with anti-aliased discs (4 x 4 supersampled) of one colour;
+// a disc moving from `from` to `to` over the exposure is a capsule.
+cv::Mat DrawDiscs(const std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>>& strokes, double radius_px,
+                  const cv::Vec3b& bgr, cv::Size size = cv::Size(96, 64)) {
+  cv::Mat image(size, CV_8UC3, cv::Scalar(120, 130, 140));
+  for (int y = 0; y < size.height; ++y) {
+    for (int x = 0; x < size.width; ++x) {
+      int inside = 0;
+      for (int s = 0; s < 16; ++s) {
+        const Eigen::Vector2d p(x + (s % 4 + 0.5) / 4 - 0.5, y + (s / 4 + 0.5) / 4 - 0.5);
+        for (const auto& [from, to] : strokes) {
+          const Eigen::Vector2d d = to - from;
+          const double t = d.squaredNorm() > 0 ? std::clamp((p - from).dot(d) / d.squaredNorm(), 0.0, 1.0) : 0.0;
+          if ((p - from - t * d).norm() <= radius_px) {
+            ++inside;
+            break;
+          }
+        }
+      }
+      cv::Vec3b& px = image.at<cv::Vec3b>(y, x);
+      for (int c = 0; c < 3; ++c) px[c] = static_cast<uint8_t>((px[c] * (16 - inside) + bgr[c] * inside + 8) / 16);
+    }
+  }
+  return image;
+}
+
+const cv::Vec3b kBlue(230, 70, 30);
+
+BeadDetector BlueDetector(BeadDetectorOptions options = BeadDetectorOptions()) {
+  return BeadDetector(BeadColourModel::FromPalette(DefaultPalette()), options);
+}
+
+TEST(BeadDetector, ClassifiesPixelsByTheirExactHueBin) {
+  const BeadDetector detector = MakeDetector(Render(0.0, 0.3, 5));
+  const BeadColourModel& model = detector.model();
+  const int min_chroma = BeadDetectorOptions().min_chroma;
+  constexpr int kBins = BeadDetector::kHueBins;
+  int chromatic = 0;
+  for (int b = 0; b < 256; b += 3) {
+    for (int g = 0; g < 256; g += 3) {
+      for (int r = 0; r < 256; r += 3) {
+        const int mx = std::max({b, g, r}), c = mx - std::min({b, g, r});
+        int expected = -1;
+        if (c >= min_chroma) {
+          // floor(kBins / 6 * n / c) by exact integer division.
+          const int n = mx == r ? g - b : (mx == g ? b - r : r - g);
+          const int start = mx == r ? 0 : (mx == g ? kBins / 3 : 2 * kBins / 3);
+          const int q = kBins / 6 * n;
+          const int bin = (start + (q >= 0 ? q / c : -((-q + c - 1) / c)) + kBins) % kBins;
+          expected = model.Classify((bin + 0.5) * 360.0 / kBins);
+          ++chromatic;
+        }
+        ASSERT_EQ(detector.ClassifyPixel(b, g, r), expected) << b << " " << g << " " << r;
+      }
+    }
+  }
+  EXPECT_GT(chromatic, 1000);
+}
+
+TEST(BeadDetector, SplitsBeadsThatTouch) {
+  const Eigen::Vector2d a(40.3, 30.6), b(48.9, 33.1);  // 8.96 px apart, radius 4.2
+  const cv::Mat image = DrawDiscs({{a, a}, {b, b}}, 4.2, kBlue);
+  const std::vector<BeadDetection> found = BlueDetector().Detect(image);
+  ASSERT_EQ(found.size(), 2u);
+  for (const Eigen::Vector2d& truth : {a, b}) {
+    double best = 1e9;
+    for (const BeadDetection& d : found) best = std::min(best, (d.centre_px - truth).norm());
+    EXPECT_LT(best, 0.35);
+  }
+  // Without the split: one blob between them.
+  BeadDetectorOptions no_split;
+  no_split.split_roundness = 0.0;
+  const std::vector<BeadDetection> merged = BlueDetector(no_split).Detect(image);
+  ASSERT_EQ(merged.size(), 1u);
+  EXPECT_LT((merged[0].centre_px - 0.5 * (a + b)).norm(), 0.3);
+}
+
+TEST(BeadDetector, KeepsAMotionBlurredBeadWhole) {
+  const Eigen::Vector2d from(38.2, 30.4), to(47.0, 33.5);  // a streak without a waist
+  const std::vector<BeadDetection> found = BlueDetector().Detect(DrawDiscs({{from, to}}, 3.6, kBlue));
+  ASSERT_EQ(found.size(), 1u);
+  EXPECT_LT(found[0].roundness, BeadDetectorOptions().split_roundness);
+  EXPECT_LT((found[0].centre_px - 0.5 * (from + to)).norm(), 0.2);
+}
+
+TEST(BeadDetector, RejectsBlobsCutByTheImageBorder) {
+  const Eigen::Vector2d cut(1.0, 30.0), whole(50.0, 30.0);
+  const cv::Mat image = DrawDiscs({{cut, cut}, {whole, whole}}, 4.0, kBlue);
+  const std::vector<BeadDetection> found = BlueDetector().Detect(image);
+  ASSERT_EQ(found.size(), 1u);
+  EXPECT_LT((found[0].centre_px - whole).norm(), 0.1);
+  BeadDetectorOptions keep;
+  keep.reject_border_blobs = false;
+  EXPECT_EQ(BlueDetector(keep).Detect(image).size(), 2u);
+}
+
+TEST(BeadDetector, DropsFragmentsOfABead) {
+  const Eigen::Vector2d centre(40.0, 30.0);
+  cv::Mat image = DrawDiscs({{centre, centre}}, 4.2, kBlue);
+  // A grey line cuts a piece of about 2 x 4 pixels off the right of the bead.
+  for (int y = 20; y <= 40; ++y) image.at<cv::Vec3b>(y, 42) = cv::Vec3b(140, 140, 140);
+  for (int y = 28; y <= 31; ++y) {
+    for (int x = 43; x <= 44; ++x) image.at<cv::Vec3b>(y, x) = kBlue;
+  }
+  const std::vector<BeadDetection> found = BlueDetector().Detect(image);
+  ASSERT_EQ(found.size(), 1u);
+  EXPECT_LT((found[0].centre_px - centre).norm(), 1.0);
+  BeadDetectorOptions keep;
+  keep.drop_fragments = false;
+  EXPECT_EQ(BlueDetector(keep).Detect(image).size(), 2u);
+}
+
+TEST(BeadDetector, RoiModeWithOverlappingAndWholeFrameWindows) {
+  const Frame f = Render(-20.0, 0.6, 6);
+  const BeadDetector detector = MakeDetector(f);
+  const std::vector<BeadDetection> full = detector.Detect(f.image);
+  ASSERT_GT(full.size(), 50u);
+  const auto same = [](const std::vector<BeadDetection>& a, const std::vector<BeadDetection>& b) {
+    if (a.size() != b.size()) return false;
+    for (const BeadDetection& d : a) {
+      bool found = false;
+      for (const BeadDetection& e : b) {
+        found |= (e.centre_px - d.centre_px).norm() < 1e-9 && e.colour == d.colour && e.area_px == d.area_px;
+      }
+      if (!found) return false;
+    }
+    return true;
+  };
+  EXPECT_TRUE(same(detector.DetectInRois(f.image, {cv::Rect(0, 0, f.image.cols, f.image.rows)}), full));
+  EXPECT_TRUE(same(detector.DetectInRois(f.image, {cv::Rect(-10, -10, 1000, 1000)}), full));
+  // Many windows, overlapping and adjacent, with odd edges: the union is the
+  // whole frame.
+  std::vector<cv::Rect> windows;
+  std::mt19937 rng(7);
+  for (int y = 0; y < f.image.rows; y += 37) {
+    for (int x = 0; x < f.image.cols; x += 29) {
+      windows.emplace_back(x - static_cast<int>(rng() % 5), y - static_cast<int>(rng() % 5), 33 + rng() % 3, 41);
+    }
+  }
+  EXPECT_TRUE(same(detector.DetectInRois(f.image, windows), full));
+}
+
+TEST(BeadDetector, ThreadSafeAndDeterministic) {
+  std::vector<Frame> frames;
+  for (int i = 0; i < 4; ++i) frames.push_back(Render(-30.0 + 20 * i, 0.2 * i, 10 + i));
+  const BeadDetector detector = MakeDetector(frames[0]);
+  std::vector<std::vector<BeadDetection>> serial;
+  for (const Frame& f : frames) serial.push_back(detector.Detect(f.image));
+  std::vector<std::vector<BeadDetection>> parallel(16);
+  ParallelFor(0, 16, 4, [&](int64_t i) {
+    const cv::Mat& image = frames[i % 4].image;
+    parallel[i] = i % 2 ? detector.Detect(image) : detector.DetectInRois(image, {cv::Rect(0, 0, 640, 480)});
+  });
+  for (int i = 0; i < 16; ++i) {
+    ASSERT_EQ(parallel[i].size(), serial[i % 4].size()) << i;
+    for (size_t k = 0; k < parallel[i].size(); ++k) {
+      EXPECT_EQ(parallel[i][k].centre_px, serial[i % 4][k].centre_px) << i;
+      EXPECT_EQ(parallel[i][k].colour, serial[i % 4][k].colour) << i;
+    }
+  }
+}
+
 TEST(BeadColourModel, LearnsEachCamerasHues) {
   const Frame f = Render(0.0, 0.3, 5);
   BeadColourModel model = BeadColourModel::FromPalette(DefaultPalette());
@@ -145,6 +311,12 @@ TEST(BeadDetector, InvalidInput) {
   o.max_area_px = 10;
   EXPECT_THROW(BeadDetector(BeadColourModel::FromPalette(DefaultPalette()), o), Error);
   EXPECT_THROW(BeadDetector(BeadColourModel(), BeadDetectorOptions()), Error);
+  BeadDetectorOptions saturation;
+  saturation.core_saturation = saturation.rim_saturation;
+  EXPECT_THROW(BeadDetector(BeadColourModel::FromPalette(DefaultPalette()), saturation), Error);
+  BeadDetectorOptions split;
+  split.split_valley = 0.0;
+  EXPECT_THROW(BeadDetector(BeadColourModel::FromPalette(DefaultPalette()), split), Error);
 }
 
 }  // namespace
