@@ -2,6 +2,7 @@ facework_add_library(fitting
   SOURCES
     candide_model.cc
     face_mesh.cc
+    guided_pca.cc
     head_pose.cc
   PUBLIC_DEPS
     facework::capture

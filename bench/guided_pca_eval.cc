@@ -1,0 +1,147 @@
+// Evaluates the guided PCA (issue 5, part 4) on the virtual speaker's corpus,
+// in one process, beside the baseline of a plain PCA
+// (as many components as the recipe has steps): the correlation of each
+// recovered parameter with its true counterpart, and
+// the reconstruction RMS of the lower-face beads on the test utterances.
+// The input is the corpus's bead positions in the head frame plus Gaussian
+// noise of 0.1 mm per coordinate (about what triangulation leaves, see
+// docs/RESULTS.md); the model is learnt on the training utterances and
+// evaluated on the test ones.
+//   bench_guided_pca_eval [--corpus DIR] [--noise-mm S]
+#include <Eigen/Eigenvalues>
+#include <Eigen/QR>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include "capture/session.h"
+#include "core/error.h"
+#include "core/json_reader.h"
+#include "core/random.h"
+#include "core/trajectory_io.h"
+#include "fitting/guided_pca.h"
+
+namespace fs = std::filesystem;
+using namespace facework;
+
+namespace {
+
+struct DataSet {
+  Eigen::MatrixXd beads;   // frames x 3M, noisy
+  Eigen::MatrixXd clean;   // frames x 3M
+  Eigen::MatrixXd params;  // frames x 6
+};
+
+void Append(DataSet* s, const Trajectory& beads, const Trajectory& params, Rng* rng, double noise_m) {
+  const int64_t start = s->beads.rows();
+  const int64_t n = beads.num_frames();
+  s->beads.conservativeResize(start + n, beads.num_channels());
+  s->clean.conservativeResize(start + n, beads.num_channels());
+  s->params.conservativeResize(start + n, 6);
+  for (int64_t f = 0; f < n; ++f) {
+    for (int c = 0; c < beads.num_channels(); ++c) {
+      s->clean(start + f, c) = beads.value(f, c);
+      s->beads(start + f, c) = beads.value(f, c) + noise_m * rng->Normal();
+    }
+    for (int p = 0; p < 6; ++p) s->params(start + f, p) = params.value(f, p);
+  }
+}
+
+double Correlation(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+  const Eigen::VectorXd x = a.array() - a.mean(), y = b.array() - b.mean();
+  return x.dot(y) / std::sqrt(x.squaredNorm() * y.squaredNorm());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  fs::path corpus = "build/demo/corpus";
+  double noise_mm = 0.1;
+  for (int i = 1; i + 1 < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--corpus") corpus = argv[++i];
+    if (a == "--noise-mm") noise_mm = std::stod(argv[++i]);
+  }
+  try {
+    const nlohmann::json index = JsonValue::ParseFile(corpus / "corpus.json");
+    const nlohmann::json layout = JsonValue::ParseFile(corpus / "ground_truth" / "beads.json");
+    std::vector<BeadSpec> beads;
+    for (const auto& b : layout["beads"]) {
+      beads.push_back({b["id"], b["name"], b["colour"], b["region"], b["rigid"], std::nullopt});
+    }
+    DataSet train, test;
+    Rng rng(7);
+    for (const auto& u : index["utterances"]) {
+      const std::string id = u["id"];
+      const Trajectory b = ReadTrajectory(corpus / "ground_truth" / "beads_head" / (id + ".ftraj"));
+      const Trajectory p = ReadTrajectory(corpus / "ground_truth" / "params" / (id + ".ftraj"));
+      Append(u["set"] == "train" ? &train : &test, b, p, &rng, noise_mm * 1e-3);
+    }
+    const std::vector<std::string> names = {"jaw_open",  "jaw_advance", "lip_rounding",
+                                            "upper_lip", "lower_lip",   "throat"};
+    const auto model_index = [](const GuidedPcaModel& m, const std::string& name) {
+      for (size_t k = 0; k < m.names.size(); ++k) {
+        if (m.names[k] == name) return static_cast<int>(k);
+      }
+      throw Error("guided PCA eval: the recipe has no step " + name);
+    };
+    std::printf("guided PCA on %s: %lld train frames, %lld test frames, %zu beads, noise %.2f mm\n", corpus.c_str(),
+                static_cast<long long>(train.beads.rows()), static_cast<long long>(test.beads.rows()), beads.size(),
+                noise_mm);
+    const GuidedPcaModel model = FitGuidedPca(train.beads, DefaultGuidedPcaRecipe(beads));
+    std::printf("  recipe:");
+    for (const std::string& n : model.names) std::printf(" %s", n.c_str());
+    std::printf("\n");
+    const Eigen::MatrixXd a = GuidedPcaParameters(model, test.beads);
+    // Baseline: plain PCA, 6 components, matched to the parameters by best |r|.
+    const Eigen::RowVectorXd mean = train.beads.colwise().mean();
+    const Eigen::MatrixXd centred = train.beads.rowwise() - mean;
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(centred.transpose() * centred);
+    const Eigen::MatrixXd pcs = eig.eigenvectors().rightCols(static_cast<Eigen::Index>(model.names.size()));
+    const Eigen::MatrixXd pca_scores = (test.beads.rowwise() - mean) * pcs;
+    std::printf(
+        "  parameter        variance   |r| guided PCA   |r| plain PCA (best component)   |r| guided vs the truth "
+        "decorrelated from earlier steps   target |r| >= 0.97\n");
+    for (int k = 0; k < 6; ++k) {
+      double best = 0.0;
+      for (int j = 0; j < 6; ++j) best = std::max(best, std::abs(Correlation(pca_scores.col(j), test.params.col(k))));
+      const int step = model_index(model, names[k]);
+      // The true parameter with what the earlier steps' true parameters
+      // predict of it removed (least squares): what a step-by-step method
+      // recovers when the true parameters are correlated.
+      Eigen::VectorXd decorrelated = test.params.col(k).array() - test.params.col(k).mean();
+      if (k > 0) {
+        Eigen::MatrixXd earlier = test.params.leftCols(k);
+        earlier.rowwise() -= earlier.colwise().mean();
+        decorrelated -= earlier * earlier.colPivHouseholderQr().solve(decorrelated);
+      }
+      std::printf("  %-14s %8.1f %%   %10.4f   %10.4f   %10.4f\n", names[k].c_str(),
+                  100.0 * model.variance_explained[step], std::abs(Correlation(a.col(step), test.params.col(k))), best,
+                  std::abs(Correlation(a.col(step), decorrelated)));
+    }
+    // Reconstruction of the lower-face beads (not rigid, not forehead/nose/temple).
+    const Eigen::MatrixXd rebuilt = (a * model.loadings).rowwise() + model.mean.transpose();
+    const Eigen::MatrixXd rebuilt_pca = (pca_scores * pcs.transpose()).rowwise() + mean;
+    double sum = 0.0, sum_pca = 0.0;
+    int64_t count = 0;
+    for (size_t m = 0; m < beads.size(); ++m) {
+      if (beads[m].rigid || beads[m].region == "forehead" || beads[m].region == "nose" || beads[m].region == "temple") {
+        continue;
+      }
+      for (int ax = 0; ax < 3; ++ax) {
+        sum += (rebuilt.col(3 * m + ax) - test.clean.col(3 * m + ax)).squaredNorm();
+        sum_pca += (rebuilt_pca.col(3 * m + ax) - test.clean.col(3 * m + ax)).squaredNorm();
+      }
+      count += test.beads.rows();
+    }
+    std::printf(
+        "  lower-face reconstruction RMS vs the clean truth (per bead, 3-D): guided %.3f mm, plain PCA %.3f mm"
+        "   (target < 0.5 mm)\n",
+        1000.0 * std::sqrt(sum / count), 1000.0 * std::sqrt(sum_pca / count));
+  } catch (const Error& e) {
+    std::fprintf(stderr, "bench_guided_pca_eval: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
