@@ -21,6 +21,7 @@
 #include <opencv2/features2d.hpp>
 #include <string>
 
+#include "bench/stats.h"
 #include "bench/timing.h"
 #include "capture/bead_detector.h"
 #include "capture/calibration_io.h"
@@ -44,12 +45,7 @@ struct Score {
   double Recall() const { return truth ? static_cast<double>(hits) / truth : 0; }
   double Precision() const { return detections - ignored ? static_cast<double>(hits) / (detections - ignored) : 0; }
   double F1() const { return Recall() + Precision() > 0 ? 2 * Recall() * Precision() / (Recall() + Precision()) : 0; }
-  double Quantile(double q) const {
-    if (errors.empty()) return NAN;
-    std::vector<double> e = errors;
-    std::sort(e.begin(), e.end());
-    return e[std::min(e.size() - 1, static_cast<size_t>(q * e.size()))];
-  }
+  double Quantile(double q) const { return facework::Quantile(errors, q); }
   double Fps() const { return seconds > 0 ? frames / seconds : 0; }
 };
 
@@ -172,11 +168,7 @@ int main(int argc, char** argv) {
     }
     const Session session = LoadSession(session_dir);
     std::vector<int> bead_colour;
-    for (const BeadSpec& b : session.beads) {
-      for (size_t k = 0; k < session.palette.size(); ++k) {
-        if (session.palette[k].name == b.colour) bead_colour.push_back(static_cast<int>(k));
-      }
-    }
+    for (const BeadSpec& b : session.beads) bead_colour.push_back(session.PaletteIndex(b.colour));
     // Frames in memory, per camera, with their truth.
     const Calibration true_calibration = ReadCalibration(session_dir / "ground_truth" / "calibration.json");
     const Trajectory bead_world = ReadTrajectory(session_dir / "ground_truth" / "beads_world.ftraj");

@@ -23,6 +23,7 @@
 #include "capture/marker_set.h"
 #include "capture/session.h"
 #include "core/error.h"
+#include "core/point_alignment.h"
 #include "core/trajectory_io.h"
 #include "fitting/head_pose.h"
 
@@ -47,10 +48,9 @@ void Report(const char* name, const HeadPoseTrack& track, const MarkerSet& beads
       b.emplace_back(truth_world.value(f, 3 * m), truth_world.value(f, 3 * m + 1), truth_world.value(f, 3 * m + 2));
     }
   }
-  Eigen::Matrix3Xd x(3, a.size()), y(3, b.size());
-  for (size_t k = 0; k < a.size(); ++k) x.col(k) = a[k], y.col(k) = b[k];
-  const Eigen::Matrix4d g = Eigen::umeyama(x, y, false);
-  const Rigid3d gt_from_est(Eigen::Quaterniond(Eigen::Matrix3d(g.topLeftCorner<3, 3>())), g.topRightCorner<3, 1>());
+  const std::optional<Rigid3d> fit = FitRigid(a, b);
+  if (!fit) throw Error("head pose eval: fewer than 3 measured rigid beads to align to the truth");
+  const Rigid3d gt_from_est = *fit;
   // The head gauge: the mean of (ours)^-1 * truth.
   Eigen::Vector4d q_sum = Eigen::Vector4d::Zero();
   Eigen::Vector3d t_sum = Eigen::Vector3d::Zero();

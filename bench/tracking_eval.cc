@@ -14,7 +14,6 @@
 // absent) and with the true one, to tell calibration from triangulation.
 //   bench_tracking_eval [--session DIR] [--roi] [--threads N] [--estimated-only]
 //                       [--separation PX] [--area-fraction F]
-#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -30,6 +29,7 @@
 #include "capture/session_tracking.h"
 #include "capture/triangulation.h"
 #include "core/error.h"
+#include "core/point_alignment.h"
 #include "core/trajectory_io.h"
 #include "samples/session_generator.h"
 
@@ -121,10 +121,9 @@ Rigid3d AlignPoints(const MarkerSet& set, const Trajectory& world) {
       b.emplace_back(world.value(f, 3 * m), world.value(f, 3 * m + 1), world.value(f, 3 * m + 2));
     }
   }
-  Eigen::Matrix3Xd x(3, a.size()), y(3, b.size());
-  for (size_t k = 0; k < a.size(); ++k) x.col(k) = a[k], y.col(k) = b[k];
-  const Eigen::Matrix4d t = Eigen::umeyama(x, y, false);
-  return Rigid3d(Eigen::Quaterniond(Eigen::Matrix3d(t.topLeftCorner<3, 3>())), t.topRightCorner<3, 1>());
+  const std::optional<Rigid3d> gt_from_est = FitRigid(a, b);
+  if (!gt_from_est) throw Error("tracking eval: fewer than 3 triangulated beads to align to the truth");
+  return *gt_from_est;
 }
 
 // OpenCV's two-view triangulation of each bead from its first two labelled

@@ -137,28 +137,6 @@ std::vector<UnlabelledPoint> MatchUnlabelled(const std::vector<Camera>& cameras,
   return points;
 }
 
-void FitSimilarity(const std::vector<Eigen::Vector3d>& src, const std::vector<Eigen::Vector3d>& dst, double* scale,
-                   Eigen::Matrix3d* rotation, Eigen::Vector3d* translation, bool with_scale) {
-  FACEWORK_CHECK_EQ(src.size(), dst.size());
-  *scale = 1.0;
-  *rotation = Eigen::Matrix3d::Identity();
-  *translation = Eigen::Vector3d::Zero();
-  if (src.size() < 3) return;
-  Eigen::Matrix3Xd a(3, src.size()), b(3, dst.size());
-  for (size_t k = 0; k < src.size(); ++k) {
-    a.col(k) = src[k];
-    b.col(k) = dst[k];
-  }
-  const Eigen::Matrix4d t = Eigen::umeyama(a, b, with_scale);
-  if (!t.allFinite()) return;
-  const Eigen::Matrix3d sr = t.topLeftCorner<3, 3>();
-  const double s = std::cbrt(sr.determinant());
-  if (!(s > 0)) return;
-  *scale = s;
-  *rotation = sr / s;
-  *translation = t.topRightCorner<3, 1>();
-}
-
 LayoutRegistration RegisterLayout(const std::vector<Eigen::Vector3d>& chart_m, const std::vector<int>& chart_colour,
                                   const std::vector<Eigen::Vector3d>& points_m, const std::vector<int>& point_colour,
                                   const LayoutRegistrationOptions& options) {

@@ -7,6 +7,7 @@
 #include "capture/bead_detector.h"
 #include "capture/triangulation.h"
 #include "core/camera.h"
+#include "core/point_alignment.h"
 
 namespace facework {
 
@@ -79,12 +80,6 @@ struct LayoutRegistration {
 LayoutRegistration RegisterLayout(const std::vector<Eigen::Vector3d>& chart_m, const std::vector<int>& chart_colour,
                                   const std::vector<Eigen::Vector3d>& points_m, const std::vector<int>& point_colour,
                                   const LayoutRegistrationOptions& options);
-
-// The least-squares similarity dst ~ s R src + t of paired points (Umeyama
-// 1991); with_scale = false fixes s = 1 (a rigid fit). Needs >= 3
-// non-collinear pairs; otherwise returns the identity with scale 1.
-void FitSimilarity(const std::vector<Eigen::Vector3d>& src, const std::vector<Eigen::Vector3d>& dst, double* scale,
-                   Eigen::Matrix3d* rotation, Eigen::Vector3d* translation, bool with_scale = true);
 
 }  // namespace facework
 

@@ -1,11 +1,11 @@
 #include "capture/gap_filling.h"
 
-#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <numeric>
 
 #include "core/error.h"
+#include "core/point_alignment.h"
 #include "core/strings.h"
 
 namespace facework {
@@ -129,19 +129,17 @@ int64_t FillGapsRigid(const RigidFillOptions& options, const std::vector<int>& b
               if (d != target && measured(r, d) && set->IsValid(f, d)) donors.push_back(d);
             }
             if (static_cast<int>(donors.size()) < options.min_donors) continue;
-            Eigen::Matrix3Xd from(3, donors.size()), to(3, donors.size());
-            for (size_t k = 0; k < donors.size(); ++k) {
-              from.col(k) = set->Position(r, donors[k]);
-              to.col(k) = set->Position(f, donors[k]);
+            std::vector<Eigen::Vector3d> from, to;
+            for (int d : donors) {
+              from.push_back(set->Position(r, d));
+              to.push_back(set->Position(f, d));
             }
-            const Eigen::Matrix4d t = Eigen::umeyama(from, to, false);
+            const std::optional<Rigid3d> motion = FitRigid(from, to);
+            if (!motion) continue;
             double worst = 0.0;
-            for (size_t k = 0; k < donors.size(); ++k) {
-              worst = std::max(worst,
-                               (t.topLeftCorner<3, 3>() * from.col(k) + t.topRightCorner<3, 1>() - to.col(k)).norm());
-            }
-            if (!t.allFinite() || worst > options.max_rigidity_error_m) continue;
-            set->SetFilled(f, target, t.topLeftCorner<3, 3>() * set->Position(r, target) + t.topRightCorner<3, 1>());
+            for (size_t k = 0; k < donors.size(); ++k) worst = std::max(worst, (*motion * from[k] - to[k]).norm());
+            if (worst > options.max_rigidity_error_m) continue;
+            set->SetFilled(f, target, *motion * set->Position(r, target));
             ++filled;
             done = true;
             break;

@@ -281,6 +281,13 @@ const SessionCamera* Session::FindCamera(const std::string& id) const {
   return nullptr;
 }
 
+int Session::PaletteIndex(const std::string& name) const {
+  for (size_t i = 0; i < palette.size(); ++i) {
+    if (palette[i].name == name) return static_cast<int>(i);
+  }
+  return -1;
+}
+
 int Session::BeadIndex(const std::string& id) const {
   for (size_t i = 0; i < beads.size(); ++i) {
     if (beads[i].id == id) return static_cast<int>(i);

@@ -107,7 +107,8 @@ struct Session {
   std::filesystem::path Resolve(const std::string& relative) const;
   std::filesystem::path DerivedDir() const { return Resolve(derived); }
   const SessionCamera* FindCamera(const std::string& id) const;
-  int BeadIndex(const std::string& id) const;  // -1 if absent
+  int BeadIndex(const std::string& id) const;        // -1 if absent
+  int PaletteIndex(const std::string& name) const;   // -1 if absent
 };
 
 // Loads and validates <dir>/session.json (or the given .json file). Every

@@ -28,9 +28,7 @@ std::vector<TrackedBeadSpec> TrackedBeads(const Session& session) {
                          "): tracking needs \"nominal_m\" for every bead (the gluing chart that labels them)"));
     }
     TrackedBeadSpec t;
-    for (size_t p = 0; p < session.palette.size(); ++p) {
-      if (session.palette[p].name == spec.colour) t.colour = static_cast<int>(p);
-    }
+    t.colour = session.PaletteIndex(spec.colour);
     t.rigid = spec.rigid;
     t.chart_m = Eigen::Vector3d((*spec.nominal_m)[0], (*spec.nominal_m)[1], (*spec.nominal_m)[2]);
     beads.push_back(t);

@@ -111,7 +111,8 @@ void RunFill(const CommonOptions& options, const FillFlags& flags) {
   }
   std::vector<int> rigid;
   for (const BeadSpec& b : session.beads) {
-    if (b.rigid && set.FindMarker(b.id) >= 0) rigid.push_back(set.FindMarker(b.id));
+    const int m = set.FindMarker(b.id);
+    if (b.rigid && m >= 0) rigid.push_back(m);
   }
   RigidFillOptions rigid_options;
   const int64_t by_body = rigid.size() >= 4 ? FillGapsRigid(rigid_options, rigid, &set) : 0;

@@ -8,6 +8,7 @@ facework_add_library(core
     job.cc
     json_reader.cc
     parallel.cc
+    point_alignment.cc
     strings.cc
     time_base.cc
     trajectory.cc

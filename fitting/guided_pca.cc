@@ -165,6 +165,12 @@ std::vector<GuidedPcaStep> DefaultGuidedPcaRecipe(const std::vector<BeadSpec>& b
 }
 
 std::vector<GuidedPcaStep> ReadGuidedPcaRecipe(const std::filesystem::path& path, const std::vector<BeadSpec>& beads) {
+  const auto index_of = [&](const std::string& id) {
+    for (size_t m = 0; m < beads.size(); ++m) {
+      if (beads[m].id == id) return static_cast<int>(m);
+    }
+    return -1;
+  };
   const nlohmann::json json = JsonValue::ParseFile(path);
   const JsonValue root(json, path.string(), "");
   root.ExpectOnlyKeys({"steps"});
@@ -180,10 +186,7 @@ std::vector<GuidedPcaStep> ReadGuidedPcaRecipe(const std::filesystem::path& path
       if (b->raw().is_array()) {
         for (size_t k = 0; k < b->ArraySize(); ++k) {
           const JsonValue id = b->Element(k);
-          int index = -1;
-          for (size_t m = 0; m < beads.size(); ++m) {
-            if (beads[m].id == id.String()) index = static_cast<int>(m);
-          }
+          const int index = index_of(id.String());
           if (index < 0) id.Fail(StrCat("expected a bead id of the session, got ", Quote(id.String())));
           step.markers.push_back(index);
         }
@@ -233,10 +236,7 @@ std::vector<GuidedPcaStep> ReadGuidedPcaRecipe(const std::filesystem::path& path
           const size_t dot = key.rfind('.');
           const std::string id = dot == std::string::npos ? key : key.substr(0, dot);
           const std::string axis = dot == std::string::npos ? "" : key.substr(dot + 1);
-          int index = -1;
-          for (size_t m = 0; m < beads.size(); ++m) {
-            if (beads[m].id == id) index = static_cast<int>(m);
-          }
+          const int index = index_of(id);
           if (index < 0 || (axis != "x" && axis != "y" && axis != "z")) {
             c.Fail(StrCat("expected keys <bead id>.x|y|z of the session, got ", Quote(key)));
           }

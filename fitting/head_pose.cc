@@ -8,19 +8,12 @@
 #include <limits>
 
 #include "core/error.h"
+#include "core/point_alignment.h"
 #include "core/strings.h"
 #include "fitting/cost_functions/rigid_point_error.h"
 
 namespace facework {
 namespace {
-
-// Kabsch: the rigid dst ~ R src + t.
-Rigid3d FitRigid(const std::vector<Eigen::Vector3d>& src, const std::vector<Eigen::Vector3d>& dst) {
-  Eigen::Matrix3Xd a(3, src.size()), b(3, dst.size());
-  for (size_t k = 0; k < src.size(); ++k) a.col(k) = src[k], b.col(k) = dst[k];
-  const Eigen::Matrix4d t = Eigen::umeyama(a, b, false);
-  return Rigid3d(Eigen::Quaterniond(Eigen::Matrix3d(t.topLeftCorner<3, 3>())).normalized(), t.topRightCorner<3, 1>());
-}
 
 struct FramePose {
   std::optional<Rigid3d> pose;
@@ -41,7 +34,9 @@ FramePose FitFrame(const std::vector<Eigen::Vector3d>& shape, const std::vector<
   while (true) {
     std::vector<Eigen::Vector3d> src, dst;
     for (int k : used) src.push_back(shape[k]), dst.push_back(measured[k]);
-    pose = FitRigid(src, dst);
+    const std::optional<Rigid3d> fit = FitRigid(src, dst);
+    if (!fit) return out;  // degenerate: the frame is flagged
+    pose = *fit;
     double worst = 0.0;
     size_t worst_index = 0;
     for (size_t i = 0; i < used.size(); ++i) {
