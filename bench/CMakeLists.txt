@@ -4,3 +4,4 @@ facework_add_program(bench_detection_eval SOURCES detection_eval.cc DEPS facewor
 facework_add_program(bench_tracking_eval SOURCES tracking_eval.cc DEPS facework::samples)
 facework_add_program(bench_head_pose_eval SOURCES head_pose_eval.cc DEPS facework::fitting)
 facework_add_program(bench_guided_pca_eval SOURCES guided_pca_eval.cc DEPS facework::fitting)
+facework_add_program(bench_model_tracking_eval SOURCES model_tracking_eval.cc DEPS facework::fitting)

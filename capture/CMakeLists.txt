@@ -7,6 +7,7 @@ facework_add_library(capture
     bead_tracker.cc
     board_detector.cc
     c3d_io.cc
+    detection_io.cc
     calibration_io.cc
     marker_csv_io.cc
     marker_io.cc

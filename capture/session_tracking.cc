@@ -101,7 +101,7 @@ std::vector<Camera> SessionCameras(const Session& session, const Calibration& ca
 }
 
 SessionTracks TrackSession(const Session& session, const Calibration& calibration, const TrackSessionOptions& options,
-                           JobControl& job) {
+                           JobControl& job, const DetectionObserver& on_detections) {
   options.Check();
   const std::vector<Camera> cameras = SessionCameras(session, calibration, "calibration");
   const std::vector<TrackedBeadSpec> beads = TrackedBeads(session);
@@ -137,6 +137,7 @@ SessionTracks TrackSession(const Session& session, const Calibration& calibratio
   BeadTracker tracker(cameras, beads, options.tracker);
   const int threads = ResolveNumThreads(options.threads);
   const auto record = [&](int64_t f, const std::vector<std::vector<BeadDetection>>& found) {
+    if (on_detections) on_detections(f, found);
     const FrameLabels labels = tracker.Track(f, found);
     if (labels.labelled && out.first_labelled_frame < 0) out.first_labelled_frame = f;
     for (int c = 0; c < num_cameras; ++c) {

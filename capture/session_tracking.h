@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -57,9 +58,12 @@ struct SessionTracks {
 // then BeadTracker). Errors (facework::Error): a camera missing from the
 // calibration, unreadable footage, different frame counts (see
 // truncate_to_shortest) or frame rates or clock offsets between cameras.
-// Progress: one unit per frame of every camera; cancellable.
+// Progress: one unit per frame of every camera; cancellable. When given,
+// `on_detections` sees every frame's detections (per camera, in session
+// order) in frame order, e.g. to keep them for model-based tracking.
+using DetectionObserver = std::function<void(int64_t frame, const std::vector<std::vector<BeadDetection>>& found)>;
 SessionTracks TrackSession(const Session& session, const Calibration& calibration, const TrackSessionOptions& options,
-                           JobControl& job = NullJob());
+                           JobControl& job = NullJob(), const DetectionObserver& on_detections = {});
 
 // derived/tracks/<camera>.ftraj and derived/tracks/events.csv (kind, frame,
 // camera, bead, rival).

@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "capture/calibration_io.h"
+#include "capture/detection_io.h"
 #include "capture/gap_filling.h"
 #include "capture/marker_io.h"
 #include "capture/marker_set.h"
@@ -50,10 +51,21 @@ void RunTrack(const CommonOptions& options, bool roi, bool truncate) {
   track.threads = options.threads;
   track.roi = roi;
   track.truncate_to_shortest = truncate;
-  StepJob step(options);
-  const SessionTracks tracks = TrackSession(session, calibration, track, step.job());
-  step.Finish();
   const fs::path folder = OutputDir(options, session) / "tracks";
+  // The unlabelled detections too, for model-based tracking (`facework analyze`).
+  std::vector<std::unique_ptr<DetectionWriter>> writers;
+  for (const SessionCamera& c : session.cameras) {
+    writers.push_back(std::make_unique<DetectionWriter>(folder / (c.id + ".fdet"),
+                                                        static_cast<int>(session.palette.size())));
+  }
+  StepJob step(options);
+  const SessionTracks tracks =
+      TrackSession(session, calibration, track, step.job(),
+                   [&](int64_t f, const std::vector<std::vector<BeadDetection>>& found) {
+                     for (size_t c = 0; c < found.size(); ++c) writers[c]->Add(f, found[c]);
+                   });
+  step.Finish();
+  for (auto& w : writers) w->Close();
   WriteSessionTracks(session, tracks, folder);
   int64_t ambiguous = 0;
   for (const TrackingEvent& e : tracks.events) ambiguous += e.kind == TrackingEvent::Kind::kAmbiguous;

@@ -1,9 +1,11 @@
 facework_add_library(fitting
   SOURCES
+    articulatory_model.cc
     candide_model.cc
     face_mesh.cc
     guided_pca.cc
     head_pose.cc
+    model_tracking.cc
   PUBLIC_DEPS
     facework::capture
 )

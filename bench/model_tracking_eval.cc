@@ -1,0 +1,251 @@
+// Evaluates model-based (analysis-by-synthesis) tracking (issue 5, part 5)
+// against the virtual speaker's ground truth, in one process, beside its
+// baseline: the parameters fitted by least squares to the triangulated,
+// gap-filled beads in the head frame (what the model gives without going
+// back to the images).
+//
+// The session must have been through `facework run` (calibration, tracks
+// with their detections, triangulated and filled beads). The model is learnt
+// here as `facework pca` does: head pose from the rigid beads, the default
+// guided-PCA recipe on the filled head-frame beads.
+//
+// Reference parameters: the model's own least-squares parameters of the TRUE
+// beads (true head-frame beads mapped into our head frame by one similarity
+// fitted between the shapes' means): what perfect tracking would return.
+// Parameter RMSE is given in % of the reference's range over the session.
+// Bead error: model beads in the world (world_from_head * model(a)) against
+// the true world beads, after one rigid fit of our world onto the truth's
+// (the calibration's gauge), over every bead of every fitted frame.
+// Speed: the tracking alone (association + Ceres) over preloaded detections,
+// one thread, with all cameras and with the first three.
+//   bench_model_tracking_eval --session DIR [--cameras N]
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include "bench/stats.h"
+#include "bench/timing.h"
+#include "capture/calibration_io.h"
+#include "capture/detection_io.h"
+#include "capture/marker_set.h"
+#include "capture/session.h"
+#include "capture/session_tracking.h"
+#include "core/error.h"
+#include "core/point_alignment.h"
+#include "core/trajectory_io.h"
+#include "fitting/articulatory_model.h"
+#include "fitting/head_pose.h"
+#include "fitting/model_tracking.h"
+
+namespace fs = std::filesystem;
+using namespace facework;
+
+namespace {
+
+Eigen::Vector3d At(const Trajectory& t, int64_t f, int m) {
+  return Eigen::Vector3d(t.value(f, 3 * m), t.value(f, 3 * m + 1), t.value(f, 3 * m + 2));
+}
+
+double Correlation(const Eigen::VectorXd& x, const Eigen::VectorXd& y) {
+  const Eigen::VectorXd a = x.array() - x.mean(), b = y.array() - y.mean();
+  return a.dot(b) / std::sqrt(a.squaredNorm() * b.squaredNorm());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  fs::path session_dir;
+  ModelTrackingOptions options;
+  for (int i = 1; i + 1 < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--session") session_dir = argv[++i];
+    if (a == "--sigma-parameter") options.sigma_parameter = std::stod(argv[++i]);
+    if (a == "--sigma-rotation") options.sigma_rotation_rad = std::stod(argv[++i]);
+    if (a == "--sigma-translation") options.sigma_translation_m = std::stod(argv[++i]);
+    if (a == "--huber") options.huber_px = std::stod(argv[++i]);
+  }
+  if (session_dir.empty()) {
+    std::fprintf(stderr, "usage: bench_model_tracking_eval --session DIR (after `facework run DIR`)\n");
+    return 2;
+  }
+  try {
+    const Session session = LoadSession(session_dir);
+    const fs::path derived = session.DerivedDir();
+    const Calibration calibration = ReadCalibration(derived / "calibration.json");
+    const std::vector<Camera> cameras = SessionCameras(session, calibration, "calibration");
+    const MarkerSet measured = ReadMarkerSetBinary(derived / "beads_3d");
+    const MarkerSet filled = ReadMarkerSetBinary(derived / "beads_3d_filled");
+    std::vector<int> rigid, colour;
+    for (const BeadSpec& b : session.beads) {
+      if (b.rigid) rigid.push_back(measured.FindMarker(b.id));
+      colour.push_back(session.PaletteIndex(b.colour));
+    }
+    const HeadPoseTrack pose = EstimateHeadPose(measured, rigid, HeadPoseOptions{});
+    const MarkerSet in_head = ToHeadFrame(filled, pose);
+    const ArticulatoryModel model = LearnArticulatoryModel(in_head, DefaultGuidedPcaRecipe(session.beads));
+    const int k = model.num_parameters();
+    const int64_t n = filled.num_frames();
+    std::vector<CameraDetections> detections;
+    for (const SessionCamera& c : session.cameras) {
+      detections.push_back(ReadDetections(derived / "tracks" / (c.id + ".fdet")));
+    }
+
+    // Baseline: least squares on the triangulated, filled beads.
+    const Eigen::MatrixXd baseline = FitParametersToBeads(model, in_head);
+    // Start at the first frame with a head pose and baseline parameters.
+    std::vector<ModelStart> starts;
+    for (int64_t f = 0; f < n && starts.empty(); ++f) {
+      if (pose.world_from_head[f] && baseline.row(f).allFinite()) {
+        starts.push_back({f, *pose.world_from_head[f], baseline.row(f).transpose()});
+      }
+    }
+    if (starts.empty()) throw Error("model tracking eval: no frame with a head pose to start from");
+
+    std::vector<ModelFrame> tracked;
+    const double seconds = SecondsOf([&] {
+      tracked = TrackModelOverFrames(model, cameras, colour, detections, n, starts, options);
+    });
+    double seconds3 = NAN;
+    if (cameras.size() > 3) {
+      const std::vector<Camera> three(cameras.begin(), cameras.begin() + 3);
+      const std::vector<CameraDetections> d3(detections.begin(), detections.begin() + 3);
+      seconds3 = SecondsOf([&] { TrackModelOverFrames(model, three, colour, d3, n, starts, options); });
+    }
+
+    // The truth in our gauges.
+    const Trajectory true_world = ReadTrajectory(session_dir / "ground_truth" / "beads_world.ftraj");
+    const Trajectory true_head = ReadTrajectory(session_dir / "ground_truth" / "beads_head.ftraj");
+    const Trajectory true_params = ReadTrajectory(session_dir / "ground_truth" / "params.ftraj");
+    std::vector<Eigen::Vector3d> a, b;
+    for (int64_t f = 0; f < n; ++f) {
+      for (int m = 0; m < measured.num_markers(); ++m) {
+        if (measured.IsValid(f, m)) a.push_back(measured.Position(f, m)), b.push_back(At(true_world, f, m));
+      }
+    }
+    const Rigid3d gt_from_est = *FitRigid(a, b);
+    // True head-frame beads into our head frame: one similarity between the mean shapes.
+    std::vector<Eigen::Vector3d> true_mean(model.num_beads(), Eigen::Vector3d::Zero()), our_mean;
+    for (int m = 0; m < model.num_beads(); ++m) {
+      for (int64_t f = 0; f < n; ++f) true_mean[m] += At(true_head, f, m) / static_cast<double>(n);
+      our_mean.push_back(model.pca.mean.segment<3>(3 * m));
+    }
+    double s;
+    Eigen::Matrix3d r;
+    Eigen::Vector3d t;
+    FitSimilarity(true_mean, our_mean, &s, &r, &t, true);
+    MarkerSet true_in_ours = MakeMarkerSet(model.bead_ids, filled.positions.time_base(), n);
+    for (int64_t f = 0; f < n; ++f) {
+      for (int m = 0; m < model.num_beads(); ++m) true_in_ours.SetMeasured(f, m, s * r * At(true_head, f, m) + t, 0, 0);
+    }
+    const Eigen::MatrixXd reference = FitParametersToBeads(model, true_in_ours);
+
+    std::printf("model-based tracking on %s: %lld frames, %zu cameras, %d beads, %d parameters, from frame %lld\n",
+                session_dir.c_str(), static_cast<long long>(n), cameras.size(), model.num_beads(), k,
+                static_cast<long long>(starts[0].frame));
+    int64_t fitted = 0;
+    for (const ModelFrame& m : tracked) fitted += m.fitted;
+    std::printf("  fitted frames %lld of %lld\n", static_cast<long long>(fitted), static_cast<long long>(n));
+    std::printf("  parameter RMSE vs the model's parameters of the true beads [%% of range]     |r| with the generator\n");
+    std::printf("  %-14s %10s %14s %14s %10s %10s %8s\n", "parameter", "range", "baseline (3-D)", "ours (2-D)", "target",
+                "baseline", "ours");
+    double worst = 0.0, worst_base = 0.0;
+    for (int p = 0; p < k; ++p) {
+      double sum = 0, sum_base = 0;
+      int64_t count = 0;
+      Eigen::VectorXd ours(fitted), base(fitted), gen(fitted);
+      const std::optional<int> g = true_params.FindChannel(model.pca.names[p]);
+      int64_t i = 0;
+      for (int64_t f = 0; f < n; ++f) {
+        if (!tracked[f].fitted || !baseline.row(f).allFinite()) continue;
+        sum += std::pow(tracked[f].params[p] - reference(f, p), 2);
+        sum_base += std::pow(baseline(f, p) - reference(f, p), 2);
+        ours[i] = tracked[f].params[p];
+        base[i] = baseline(f, p);
+        gen[i] = g ? true_params.value(f, *g) : 0.0;
+        ++i, ++count;
+      }
+      ours.conservativeResize(i), base.conservativeResize(i), gen.conservativeResize(i);
+      const double range = reference.col(p).maxCoeff() - reference.col(p).minCoeff();
+      const double e = 100.0 * std::sqrt(sum / count) / range, eb = 100.0 * std::sqrt(sum_base / count) / range;
+      worst = std::max(worst, e), worst_base = std::max(worst_base, eb);
+      std::printf("  %-14s %10.3f %13.2f%% %13.2f%% %9.1f%% %10.3f %8.3f\n", model.pca.names[p].c_str(), range, eb, e,
+                  3.0, g ? std::abs(Correlation(base, gen)) : NAN, g ? std::abs(Correlation(ours, gen)) : NAN);
+    }
+    std::printf("  %-14s %10s %13.2f%% %13.2f%% %9.1f%%  %s\n", "worst", "", worst_base, worst, 3.0,
+                worst <= 3.0 ? "pass" : "FAIL");
+
+    // Against the generator's parameters: one affine map from the model's
+    // parameters to the generator's, fitted on the reference (the model of
+    // the true beads), then applied to ours and to the baseline.
+    {
+      std::vector<int64_t> rows;
+      for (int64_t f = 0; f < n; ++f) {
+        if (tracked[f].fitted && baseline.row(f).allFinite()) rows.push_back(f);
+      }
+      const Eigen::Index nr = static_cast<Eigen::Index>(rows.size());
+      Eigen::MatrixXd x_ref(nr, k + 1), x_ours(nr, k + 1), x_base(nr, k + 1), y(nr, true_params.num_channels());
+      for (Eigen::Index i = 0; i < nr; ++i) {
+        const int64_t f = rows[i];
+        x_ref.row(i) << reference.row(f), 1.0;
+        x_ours.row(i) << tracked[f].params.transpose(), 1.0;
+        x_base.row(i) << baseline.row(f), 1.0;
+        for (int c = 0; c < true_params.num_channels(); ++c) y(i, c) = true_params.value(f, c);
+      }
+      const Eigen::MatrixXd map = x_ref.colPivHouseholderQr().solve(y);
+      std::printf("  generator's parameters through one affine map fitted on the reference: RMSE [%% of the true range]\n");
+      std::printf("  %-14s %10s %14s %14s %14s %9s\n", "parameter", "range", "reference", "baseline (3-D)", "ours (2-D)",
+                  "target");
+      double worst_gen = 0.0;
+      for (int c = 0; c < true_params.num_channels(); ++c) {
+        const double range = y.col(c).maxCoeff() - y.col(c).minCoeff();
+        const auto rmse = [&](const Eigen::MatrixXd& x) {
+          return 100.0 * std::sqrt((x * map.col(c) - y.col(c)).squaredNorm() / nr) / range;
+        };
+        const bool speech = true_params.channel_names()[c] != "smile";
+        if (speech) worst_gen = std::max(worst_gen, rmse(x_ours));
+        std::printf("  %-14s %10.3f %13.2f%% %13.2f%% %13.2f%% %8.1f%%%s\n", true_params.channel_names()[c].c_str(),
+                    range, rmse(x_ref), rmse(x_base), rmse(x_ours), 3.0, speech ? "" : "  (not a speech parameter)");
+      }
+      std::printf("  %-14s %10s %14s %14s %13.2f%% %8.1f%%  %s\n", "worst speech", "", "", "", worst_gen, 3.0,
+                  worst_gen <= 3.0 ? "pass" : "FAIL");
+    }
+
+    std::vector<double> e_ours, e_base, e_tri;
+    double sq_ours = 0, sq_base = 0, sq_tri = 0;
+    for (int64_t f = 0; f < n; ++f) {
+      if (!tracked[f].fitted || !baseline.row(f).allFinite() || !pose.world_from_head[f]) continue;
+      for (int m = 0; m < model.num_beads(); ++m) {
+        const Eigen::Vector3d truth = At(true_world, f, m);
+        const Eigen::Vector3d ours = gt_from_est * (tracked[f].world_from_head * model.BeadAt(m, tracked[f].params));
+        const Eigen::Vector3d base =
+            gt_from_est * (*pose.world_from_head[f] * model.BeadAt(m, baseline.row(f).transpose()));
+        e_ours.push_back(1000 * (ours - truth).norm());
+        e_base.push_back(1000 * (base - truth).norm());
+        sq_ours += e_ours.back() * e_ours.back();
+        sq_base += e_base.back() * e_base.back();
+        if (filled.IsValid(f, m)) {
+          e_tri.push_back(1000 * (gt_from_est * filled.Position(f, m) - truth).norm());
+          sq_tri += e_tri.back() * e_tri.back();
+        }
+      }
+    }
+    std::printf("  bead error vs truth [mm]                       RMSE   median      p95   target\n");
+    std::printf("  %-44s %6.3f %8.3f %8.3f\n", "triangulated + filled beads (no model)",
+                std::sqrt(sq_tri / e_tri.size()), Quantile(e_tri, 0.5), Quantile(e_tri, 0.95));
+    std::printf("  %-44s %6.3f %8.3f %8.3f\n", "baseline: model fitted to those (3-D)", std::sqrt(sq_base / e_base.size()),
+                Quantile(e_base, 0.5), Quantile(e_base, 0.95));
+    const double rmse = std::sqrt(sq_ours / e_ours.size());
+    std::printf("  %-44s %6.3f %8.3f %8.3f %8.2f  %s\n", "ours: model fitted to the 2-D detections", rmse,
+                Quantile(e_ours, 0.5), Quantile(e_ours, 0.95), 0.5, rmse <= 0.5 ? "pass" : "FAIL");
+    std::printf("  speed (tracking only, 1 thread): %.0f frames/s with %zu cameras", n / seconds, cameras.size());
+    if (std::isfinite(seconds3)) std::printf(", %.0f frames/s with 3 cameras (target >= 200)", n / seconds3);
+    std::printf("\n");
+  } catch (const Error& e) {
+    std::fprintf(stderr, "bench_model_tracking_eval: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

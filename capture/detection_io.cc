@@ -1,0 +1,133 @@
+#include "capture/detection_io.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include "core/error.h"
+#include "core/strings.h"
+
+namespace fs = std::filesystem;
+
+namespace facework {
+namespace {
+
+constexpr char kMagic[8] = {'F', 'W', 'D', 'E', 'T', 1, 0, 0};
+
+template <typename T>
+void Put(std::ofstream& out, T value) {
+  out.write(reinterpret_cast<const char*>(&value), sizeof(T));
+}
+
+// Reads fixed-size values from a byte buffer, naming the offset on failure.
+class Cursor {
+ public:
+  Cursor(const std::string& bytes, const fs::path& path) : bytes_(bytes), path_(path) {}
+  template <typename T>
+  T Get(const char* what) {
+    if (offset_ + sizeof(T) > bytes_.size()) {
+      throw Error(StrCat(path_.string(), ": byte ", offset_, ": truncated; expected ", what));
+    }
+    T value;
+    std::memcpy(&value, bytes_.data() + offset_, sizeof(T));
+    offset_ += sizeof(T);
+    return value;
+  }
+  bool AtEnd() const { return offset_ == bytes_.size(); }
+  size_t offset() const { return offset_; }
+
+ private:
+  const std::string& bytes_;
+  const fs::path& path_;
+  size_t offset_ = 0;
+};
+
+}  // namespace
+
+const std::vector<BeadDetection>* CameraDetections::Find(int64_t frame) const {
+  const auto it = std::lower_bound(frames.begin(), frames.end(), frame);
+  if (it == frames.end() || *it != frame) return nullptr;
+  return &detections[it - frames.begin()];
+}
+
+DetectionWriter::DetectionWriter(const fs::path& path, int num_colours) : num_colours_(num_colours) {
+  FACEWORK_CHECK_GE(num_colours, 0);
+  if (path.has_parent_path()) CreateFolders(path.parent_path());
+  file_ = std::make_unique<AtomicFile>(path);
+  out_.open(file_->temp_path(), std::ios::binary | std::ios::trunc);
+  if (!out_) throw Error(StrCat(path.string(), ": cannot write"));
+  out_.write(kMagic, sizeof(kMagic));
+  Put<uint32_t>(out_, static_cast<uint32_t>(num_colours));
+}
+
+void DetectionWriter::Add(int64_t frame, const std::vector<BeadDetection>& detections) {
+  FACEWORK_CHECK(file_ != nullptr);
+  FACEWORK_CHECK_GT(frame, last_frame_);
+  last_frame_ = frame;
+  Put<int64_t>(out_, frame);
+  Put<uint32_t>(out_, static_cast<uint32_t>(detections.size()));
+  for (const BeadDetection& d : detections) {
+    FACEWORK_CHECK(d.colour >= 0 && d.colour < num_colours_);
+    Put<double>(out_, d.centre_px.x());
+    Put<double>(out_, d.centre_px.y());
+    Put<int32_t>(out_, d.colour);
+    Put<float>(out_, static_cast<float>(d.area_px));
+    Put<float>(out_, static_cast<float>(d.roundness));
+    Put<float>(out_, static_cast<float>(d.confidence));
+  }
+}
+
+void DetectionWriter::Close() {
+  FACEWORK_CHECK(file_ != nullptr);
+  out_.close();
+  if (!out_) throw Error(StrCat(file_->target().string(), ": cannot write"));
+  file_->Commit(false);
+  file_.reset();
+}
+
+CameraDetections ReadDetections(const fs::path& path) {
+  const std::string bytes = ReadFile(path);
+  if (bytes.size() < sizeof(kMagic) || std::memcmp(bytes.data(), kMagic, sizeof(kMagic)) != 0) {
+    throw Error(StrCat(path.string(), ": byte 0: not a facework detection file (expected \"FWDET\" version 1)"));
+  }
+  Cursor in(bytes, path);
+  for (size_t i = 0; i < sizeof(kMagic); ++i) in.Get<char>("the magic");
+  CameraDetections out;
+  out.num_colours = static_cast<int>(in.Get<uint32_t>("the number of colours"));
+  while (!in.AtEnd()) {
+    const size_t record = in.offset();
+    const int64_t frame = in.Get<int64_t>("a frame index");
+    if (frame < 0 || (!out.frames.empty() && frame <= out.frames.back())) {
+      throw Error(StrCat(path.string(), ": byte ", record, ": frame ", frame, " after frame ",
+                         out.frames.empty() ? -1 : out.frames.back(), "; expected increasing frame indices"));
+    }
+    const uint32_t count = in.Get<uint32_t>("a detection count");
+    constexpr size_t kRecordBytes = 2 * 8 + 4 + 3 * 4;
+    if (static_cast<uint64_t>(count) * kRecordBytes > bytes.size() - in.offset()) {
+      throw Error(StrCat(path.string(), ": byte ", record, ": frame ", frame, " claims ", count,
+                         " detections; the file ends before them"));
+    }
+    std::vector<BeadDetection> list(count);
+    for (BeadDetection& d : list) {
+      const size_t at = in.offset();
+      d.centre_px.x() = in.Get<double>("u");
+      d.centre_px.y() = in.Get<double>("v");
+      d.colour = in.Get<int32_t>("a colour");
+      d.area_px = in.Get<float>("an area");
+      d.roundness = in.Get<float>("a roundness");
+      d.confidence = in.Get<float>("a confidence");
+      if (!d.centre_px.allFinite()) {
+        throw Error(StrCat(path.string(), ": byte ", at, ": frame ", frame, ": a detection at a non-finite position"));
+      }
+      if (d.colour < 0 || d.colour >= out.num_colours) {
+        throw Error(StrCat(path.string(), ": byte ", at, ": frame ", frame, ": colour ", d.colour,
+                           "; expected 0..", out.num_colours - 1));
+      }
+    }
+    out.frames.push_back(frame);
+    out.detections.push_back(std::move(list));
+  }
+  return out;
+}
+
+}  // namespace facework

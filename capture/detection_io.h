@@ -1,0 +1,56 @@
+#ifndef FACEWORK_CAPTURE_DETECTION_IO_H_
+#define FACEWORK_CAPTURE_DETECTION_IO_H_
+
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <vector>
+
+#include "capture/bead_detector.h"
+#include "core/atomic_file.h"
+
+namespace facework {
+
+// One camera's unlabelled bead detections, every frame: what model-based
+// tracking (fitting/model_tracking.h) associates to the model's beads by
+// proximity and colour.
+//
+// File format (.fdet, little-endian): the 8 bytes "FWDET\x01\0\0", the
+// number of palette colours (uint32), then per frame in order: the frame
+// index (int64, increasing), the number of detections (uint32), and per
+// detection u, v [px] (float64), colour (int32), area [px], roundness and
+// confidence (float32).
+struct CameraDetections {
+  int num_colours = 0;
+  std::vector<int64_t> frames;                       // increasing
+  std::vector<std::vector<BeadDetection>> detections;  // one list per entry of frames
+
+  // The detections of a frame, or nullptr if the frame is not in the file.
+  const std::vector<BeadDetection>* Find(int64_t frame) const;
+};
+
+// Streams frames to a .fdet file; nothing appears at the path until Close()
+// (atomic: an exception or a cancelled job leaves no half file).
+class DetectionWriter {
+ public:
+  DetectionWriter(const std::filesystem::path& path, int num_colours);
+  // Frames must come in increasing order; colours must be in [0, num_colours).
+  void Add(int64_t frame, const std::vector<BeadDetection>& detections);
+  void Close();
+
+ private:
+  std::unique_ptr<AtomicFile> file_;
+  std::ofstream out_;
+  int num_colours_;
+  int64_t last_frame_ = -1;
+};
+
+// Reads a .fdet file. Errors (facework::Error) name the file and the byte
+// offset: a bad magic, a truncated record, frames out of order, a colour out
+// of range, a coordinate that is not finite.
+CameraDetections ReadDetections(const std::filesystem::path& path);
+
+}  // namespace facework
+
+#endif  // FACEWORK_CAPTURE_DETECTION_IO_H_

@@ -1,0 +1,86 @@
+#include "capture/detection_io.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+
+namespace fs = std::filesystem;
+
+namespace facework {
+namespace {
+
+BeadDetection Make(double u, double v, int colour) {
+  BeadDetection d;
+  d.centre_px = Eigen::Vector2d(u, v);
+  d.colour = colour;
+  d.area_px = 30.5;
+  d.roundness = 0.75;
+  d.confidence = 0.5;
+  return d;
+}
+
+TEST(DetectionIoTest, RoundTripsFramesInOrder) {
+  const fs::path path = fs::path(testing::TempDir()) / "cam.fdet";
+  DetectionWriter w(path, 4);
+  w.Add(0, {Make(1.25, 2.5, 0), Make(100.125, 7, 3)});
+  w.Add(2, {});
+  w.Add(5, {Make(-1, 480.5, 1)});
+  EXPECT_FALSE(fs::exists(path));  // nothing until Close
+  w.Close();
+  const CameraDetections d = ReadDetections(path);
+  EXPECT_EQ(d.num_colours, 4);
+  EXPECT_EQ(d.frames, (std::vector<int64_t>{0, 2, 5}));
+  ASSERT_NE(d.Find(0), nullptr);
+  EXPECT_EQ(d.Find(0)->size(), 2u);
+  EXPECT_EQ((*d.Find(0))[1].centre_px, Eigen::Vector2d(100.125, 7));
+  EXPECT_EQ((*d.Find(0))[1].colour, 3);
+  EXPECT_FLOAT_EQ((*d.Find(0))[1].area_px, 30.5);
+  EXPECT_TRUE(d.Find(2)->empty());
+  EXPECT_EQ(d.Find(1), nullptr);
+  EXPECT_EQ(d.Find(6), nullptr);
+}
+
+TEST(DetectionIoTest, CorruptFilesNameTheByte) {
+  const fs::path path = fs::path(testing::TempDir()) / "good.fdet";
+  {
+    DetectionWriter w(path, 2);
+    w.Add(3, {Make(1, 2, 1), Make(3, 4, 0)});
+    w.Close();
+  }
+  const std::string bytes = ReadFile(path);
+  const fs::path bad = fs::path(testing::TempDir()) / "bad.fdet";
+  const auto expect_error = [&](const std::string& content, const std::string& fragment) {
+    WriteFileAtomically(bad, content);
+    try {
+      ReadDetections(bad);
+      ADD_FAILURE() << "no error";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("bad.fdet"), std::string::npos) << e.what();
+    }
+  };
+  expect_error("not a detection file", "byte 0: not a facework detection file");
+  expect_error(bytes.substr(0, bytes.size() - 3), "the file ends before them");
+  expect_error(bytes.substr(0, 14), "truncated");
+  std::string colour = bytes;
+  colour[12 + 8 + 4 + 16] = 9;  // first detection's colour
+  expect_error(colour, "colour 9; expected 0..1");
+  expect_error(bytes + bytes.substr(12), "expected increasing frame indices");
+  // Every truncation fails cleanly or reads a prefix of the frames.
+  for (size_t n = 0; n < bytes.size(); ++n) {
+    WriteFileAtomically(bad, bytes.substr(0, n));
+    try {
+      const CameraDetections d = ReadDetections(bad);
+      EXPECT_TRUE(n == 12) << n;
+      EXPECT_TRUE(d.frames.empty());
+    } catch (const Error&) {
+    }
+  }
+}
+
+}  // namespace
+}  // namespace facework

@@ -1,0 +1,123 @@
+#include "fitting/articulatory_model.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "core/error.h"
+#include "core/random.h"
+
+namespace fs = std::filesystem;
+
+namespace facework {
+namespace {
+
+// Head-frame beads driven by two known components plus noise.
+MarkerSet MakeBeads(int frames, Eigen::MatrixXd* truth_params) {
+  const int m = 8;
+  std::vector<std::string> ids;
+  for (int b = 0; b < m; ++b) ids.push_back("b" + std::to_string(b));
+  MarkerSet set = MakeMarkerSet(ids, TimeBase(100.0), frames);
+  Rng rng(11);
+  truth_params->resize(frames, 2);
+  for (int f = 0; f < frames; ++f) {
+    const double a = std::sin(0.1 * f), c = std::cos(0.037 * f);
+    (*truth_params)(f, 0) = a, (*truth_params)(f, 1) = c;
+    for (int b = 0; b < m; ++b) {
+      const Eigen::Vector3d rest(0.01 * b, -0.02 * (b % 3), 0.05);
+      const Eigen::Vector3d open(0, -0.003 * (b % 3), 0.0005 * b);
+      const Eigen::Vector3d round(0.001 * (b - 3.5), 0, 0.002);
+      const Eigen::Vector3d noise(rng.Normal(), rng.Normal(), rng.Normal());
+      set.SetMeasured(f, b, rest + a * open + c * round + 1e-6 * noise, 0, 1);
+    }
+  }
+  return set;
+}
+
+std::vector<GuidedPcaStep> Recipe() {
+  GuidedPcaStep open;
+  open.name = "open";
+  open.markers = {0, 1, 2, 3, 4, 5, 6, 7};
+  GuidedPcaStep round = open;
+  round.name = "round";
+  return {open, round};
+}
+
+TEST(ArticulatoryModelTest, LearnsAndReconstructs) {
+  Eigen::MatrixXd truth;
+  MarkerSet beads = MakeBeads(300, &truth);
+  beads.SetGap(10, 3);  // an incomplete frame is left out of learning
+  const ArticulatoryModel model = LearnArticulatoryModel(beads, Recipe());
+  EXPECT_EQ(model.training_frames, 299);
+  EXPECT_EQ(model.bead_ids, beads.labels);
+  const Eigen::MatrixXd a = FitParametersToBeads(model, beads);
+  // Frame 10 still gets parameters from its other beads.
+  EXPECT_TRUE(a.row(10).allFinite());
+  for (int64_t f = 0; f < beads.num_frames(); f += 37) {
+    for (int b = 0; b < model.num_beads(); ++b) {
+      if (!beads.IsValid(f, b)) continue;
+      EXPECT_LT((model.BeadAt(b, a.row(f).transpose()) - beads.Position(f, b)).norm(), 1e-5);
+    }
+  }
+  EXPECT_LE(model.parameter_min[0], a.col(0).minCoeff() + 1e-9);
+  EXPECT_EQ(model.ParameterIndex("round"), 1);
+  EXPECT_EQ(model.ParameterIndex("smile"), -1);
+}
+
+TEST(ArticulatoryModelTest, TooFewCompleteFramesIsAnError) {
+  Eigen::MatrixXd truth;
+  MarkerSet beads = MakeBeads(5, &truth);
+  EXPECT_THROW(LearnArticulatoryModel(beads, Recipe()), Error);
+}
+
+TEST(ArticulatoryModelTest, FileRoundTripWithMesh) {
+  Eigen::MatrixXd truth;
+  ArticulatoryModel model = LearnArticulatoryModel(MakeBeads(100, &truth), Recipe());
+  MeshModel mesh;
+  mesh.mean = Eigen::MatrixXd::Random(4, 3);
+  mesh.loadings = {Eigen::MatrixXd::Random(4, 3), Eigen::MatrixXd::Random(4, 3)};
+  mesh.triangles = {{0, 1, 2}, {0, 2, 3}};
+  model.mesh = mesh;
+  const fs::path path = fs::path(testing::TempDir()) / "model_roundtrip.json";
+  WriteArticulatoryModel(model, path);
+  const ArticulatoryModel back = ReadArticulatoryModel(path);
+  EXPECT_EQ(back.bead_ids, model.bead_ids);
+  EXPECT_EQ(back.pca.names, model.pca.names);
+  EXPECT_EQ(back.pca.mean, model.pca.mean);
+  EXPECT_EQ(back.pca.loadings, model.pca.loadings);
+  EXPECT_EQ(back.parameter_max, model.parameter_max);
+  ASSERT_TRUE(back.mesh.has_value());
+  EXPECT_EQ(back.mesh->mean, mesh.mean);
+  EXPECT_EQ(back.mesh->loadings[1], mesh.loadings[1]);
+  EXPECT_EQ(back.mesh->triangles, mesh.triangles);
+  const TriangleMesh at = back.mesh->At(Eigen::Vector2d(0.5, -1.0));
+  EXPECT_TRUE(at.vertices[2].isApprox(
+      Eigen::Vector3d((mesh.mean.row(2) + 0.5 * mesh.loadings[0].row(2) - mesh.loadings[1].row(2)).transpose())));
+}
+
+TEST(ArticulatoryModelTest, MalformedFilesNameThePlace) {
+  const fs::path path = fs::path(testing::TempDir()) / "model_bad.json";
+  const auto expect_error = [&](const std::string& text, const std::string& fragment) {
+    std::ofstream(path) << text;
+    try {
+      ReadArticulatoryModel(path);
+      ADD_FAILURE() << "no error for " << text;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+    }
+  };
+  expect_error("{\"format\": \"other\"}", "/format");
+  expect_error(R"({"format": "facework-articulatory-model", "format_version": 1, "training_frames": 1,
+    "beads": ["a"], "parameters": [], "mean": [0, 0], "loadings": []})",
+               "/mean: expected 3 numbers");
+  expect_error(R"({"format": "facework-articulatory-model", "format_version": 1, "training_frames": 1,
+    "beads": ["a"], "parameters": [{"name": "p", "variance_explained": 0.5, "min": 0, "max": 1}],
+    "mean": [0, 0, 0], "loadings": []})",
+               "/loadings: expected 1 loadings");
+  expect_error("{\"format\": ", "model_bad.json");
+}
+
+}  // namespace
+}  // namespace facework
