@@ -5,3 +5,6 @@ facework_add_program(bench_tracking_eval SOURCES tracking_eval.cc DEPS facework:
 facework_add_program(bench_head_pose_eval SOURCES head_pose_eval.cc DEPS facework::fitting)
 facework_add_program(bench_guided_pca_eval SOURCES guided_pca_eval.cc DEPS facework::fitting)
 facework_add_program(bench_model_tracking_eval SOURCES model_tracking_eval.cc DEPS facework::fitting)
+facework_add_program(bench_mlpg SOURCES mlpg_bench.cc DEPS facework::hmm)
+facework_add_program(bench_mesh_fit_eval SOURCES mesh_fit_eval.cc DEPS facework::samples)
+facework_add_program(bench_hmm_training_eval SOURCES hmm_training_eval.cc DEPS facework::hmm)

@@ -9,6 +9,8 @@
 //     cv::stereoCalibrate with the same model and the same corners;
 //     targets: RMS within 0.01 px of OpenCV's, intrinsics within 1 %.
 //   bench_calibration_eval [--session DIR] [--stereo-dir DIR] [--bad-view-ratio R (0: off)]
+//                          [--worst-views N (list the N views of largest corner bias)]
+//                          [--unweighted (corners not weighted by the detector's covariance)]
 #include <Eigen/SVD>
 #include <cmath>
 #include <cstdio>
@@ -16,6 +18,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <limits>
 #include <string>
 
 #include "bench/alignment.h"
@@ -91,10 +94,17 @@ std::vector<CameraViews> OracleViews(const std::vector<CameraViews>& detected, c
 // Detected corners against the true projections: the error of each corner,
 // and the mean error of each view (a bias shared by a view's corners moves the
 // calibration much more than noise does).
-void PrintCornerAccuracy(const std::vector<CameraViews>& detected, const std::vector<CameraViews>& truth) {
-  std::vector<double> errors, biases;
-  double worst_bias = 0.0;
-  std::string worst_view;
+// With num_worst > 0, also lists the views of largest bias: the bias vector,
+// the spread of the corners about it, and the board's scale in the image (the
+// smallest distance between neighbouring true corners).
+void PrintCornerAccuracy(const std::vector<CameraViews>& detected, const std::vector<CameraViews>& truth,
+                         const BoardSpec& board, int num_worst) {
+  struct ViewError {
+    double bias_px;
+    std::string line;
+  };
+  std::vector<double> errors, biases, normalised, predicted;
+  std::vector<ViewError> views;
   for (size_t c = 0; c < detected.size(); ++c) {
     for (size_t v = 0; v < detected[c].observations.size(); ++v) {
       const BoardObservation& d = detected[c].observations[v];
@@ -105,31 +115,66 @@ void PrintCornerAccuracy(const std::vector<CameraViews>& detected, const std::ve
         errors.push_back(e.norm());
         mean += e / static_cast<double>(d.size());
       }
+      for (size_t k = 0; k < d.corner_covariances_px2.size(); ++k) {
+        const Eigen::Vector2d e = d.corners_px[k] - t.corners_px[k];
+        normalised.push_back(std::sqrt(e.dot(d.corner_covariances_px2[k].inverse() * e)));
+        predicted.push_back(std::sqrt(0.5 * d.corner_covariances_px2[k].trace()));
+      }
+      double spread = 0.0, max_error = 0.0;
+      for (size_t k = 0; k < d.size(); ++k) {
+        const Eigen::Vector2d e = d.corners_px[k] - t.corners_px[k];
+        spread += (e - mean).squaredNorm() / static_cast<double>(d.size());
+        max_error = std::max(max_error, e.norm());
+      }
+      double min_step = std::numeric_limits<double>::infinity();
+      const int nx = board.squares_x - 1;
+      for (size_t a = 0; a < t.size(); ++a) {
+        for (size_t b = 0; b < t.size(); ++b) {
+          const int ia = t.corner_ids[a], ib = t.corner_ids[b];
+          const bool neighbours = (ib == ia + 1 && ia % nx != nx - 1) || ib == ia + nx;
+          if (neighbours) min_step = std::min(min_step, (t.corners_px[a] - t.corners_px[b]).norm());
+        }
+      }
       biases.push_back(mean.norm());
-      if (mean.norm() > worst_bias) worst_bias = mean.norm(), worst_view = detected[c].camera_id + " " + d.view;
+      char line[256];
+      std::snprintf(line, sizeof(line),
+                    "    %s %s: %2zu corners, bias %.3f px (%+.3f, %+.3f), spread %.3f px, max %.3f px, "
+                    "min step %.1f px",
+                    detected[c].camera_id.c_str(), d.view.c_str(), d.size(), mean.norm(), mean.x(), mean.y(),
+                    std::sqrt(spread), max_error, min_step);
+      views.push_back({mean.norm(), line});
     }
   }
+  std::sort(views.begin(), views.end(), [](const ViewError& a, const ViewError& b) { return a.bias_px > b.bias_px; });
   std::printf(
       "  corner error vs truth: median %.3f px, p95 %.3f px; per-view mean error (bias): median %.3f px, "
       "p95 %.3f px, worst %.3f px (%s)\n",
-      Quantile(errors, 0.5), Quantile(errors, 0.95), Quantile(biases, 0.5), Quantile(biases, 0.95), worst_bias,
-      worst_view.c_str());
+      Quantile(errors, 0.5), Quantile(errors, 0.95), Quantile(biases, 0.5), Quantile(biases, 0.95),
+      views.empty() ? 0.0 : views[0].bias_px, views.empty() ? "" : views[0].line.c_str() + 4);
+  if (!normalised.empty()) {
+    // For a Gaussian error of the estimated covariance, the Mahalanobis
+    // norm has median 1.18.
+    std::printf("  detector's covariance: predicted sd median %.3f px, p95 %.3f px; error / predicted (Mahalanobis) median %.2f, p95 %.2f (Gaussian: 1.18, 2.45)\n",
+                Quantile(predicted, 0.5), Quantile(predicted, 0.95), Quantile(normalised, 0.5), Quantile(normalised, 0.95));
+  }
+  for (int i = 0; i < num_worst && i < static_cast<int>(views.size()); ++i) std::printf("%s\n", views[i].line.c_str());
 }
 
-void Synthetic(const fs::path& session_dir, double bad_view_ratio) {
+void Synthetic(const fs::path& session_dir, double bad_view_ratio, bool use_corner_covariances, int num_worst_views) {
   const Session session = LoadSession(session_dir);
   const Calibration gt = ReadCalibration(session_dir / "ground_truth" / "calibration.json");
   RigCalibrationOptions options;
   options.bad_view_ratio = bad_view_ratio;
+  options.use_corner_covariances = use_corner_covariances;
   const std::vector<CameraViews> detected = DetectSessionBoards(session, 0, NullJob());
   const RigCalibrationResult result = CalibrateRig(session.calibration.board, detected, options, NullJob());
   const RigCalibrationResult oracle = CalibrateRig(
-      session.calibration.board, OracleViews(detected, session_dir, session.calibration.board, gt), options, NullJob());
+      session.calibration.board, OracleViews(detected, session_dir, session.calibration.board, gt, 0.15), options, NullJob());
   std::printf("A. virtual speaker session %s: %d corners, %d outliers dropped (%d views whole), RMS %.4f px\n",
               session_dir.string().c_str(), result.num_corners, result.num_outliers, result.num_dropped_views,
               result.rms_px);
   std::vector<CameraViews> exact = OracleViews(detected, session_dir, session.calibration.board, gt, 0.0);
-  PrintCornerAccuracy(detected, exact);
+  PrintCornerAccuracy(detected, exact, session.calibration.board, num_worst_views);
   const Errors base = Worst(result.initial, gt, true, "OpenCV");
   const Errors ours = Worst(result.calibration, gt, true, "ours(BA)");
   const Errors ideal = Worst(oracle.calibration, gt, false, "oracle");
@@ -185,11 +230,17 @@ int main(int argc, char** argv) {
   fs::path session;
   fs::path stereo = OpenCvStereoDir();
   double bad_view_ratio = RigCalibrationOptions{}.bad_view_ratio;
+  int num_worst_views = 0;
+  bool use_corner_covariances = RigCalibrationOptions{}.use_corner_covariances;
+  for (int i = 1; i < argc; ++i) {
+    if (std::string(argv[i]) == "--unweighted") use_corner_covariances = false;
+  }
   for (int i = 1; i + 1 < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--session") session = argv[++i];
     if (a == "--stereo-dir") stereo = argv[++i];
     if (a == "--bad-view-ratio") bad_view_ratio = std::stod(argv[++i]);
+    if (a == "--worst-views") num_worst_views = std::stoi(argv[++i]);
   }
   try {
     if (session.empty()) {
@@ -199,7 +250,7 @@ int main(int argc, char** argv) {
       options.num_utterances = 1;
       GenerateSession(session, options, NullJob());
     }
-    Synthetic(session, bad_view_ratio);
+    Synthetic(session, bad_view_ratio, use_corner_covariances, num_worst_views);
     Stereo(stereo);
   } catch (const Error& e) {
     std::fprintf(stderr, "bench_calibration_eval: %s\n", e.what());

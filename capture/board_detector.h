@@ -17,16 +17,24 @@ struct BoardObservation {
   int view_index = -1;                    // the board pose (same index in every camera)
   std::vector<int> corner_ids;            // indices into BoardCorners()
   std::vector<Eigen::Vector2d> corners_px;
+  // Per corner, the covariance of corners_px [px^2] as the refinement
+  // estimates it; empty when the detector gives none (chessboards).
+  std::vector<Eigen::Matrix2d> corner_covariances_px2;
   size_t size() const { return corner_ids.size(); }
 };
 
 // Finds the board's inner corners in an 8-bit grey or BGR image, to sub-pixel
-// accuracy. ChArUco: ArUco markers, corners interpolated from them, then
-// refined by cv::cornerSubPix on the image (OpenCV 4.6's interpolated
-// corners sit about half a pixel off; cornerSubPix converges onto the true
-// corner). Chessboard: cv::findChessboardCorners (all corners or none), then
-// cornerSubPix. Returns an observation with no corners when the board is not
-// found; never throws on image content.
+// accuracy. ChArUco: ArUco markers, corners interpolated from them (OpenCV
+// 4.6's sit about half a pixel off), then each refined by the gradient
+// constraint of cv::cornerSubPix (Förstner & Gülch 1987) summed over a cross
+// along the corner's two edges, shaped by the local board-to-image homography
+// so that it stays 2 px clear of the markers (a fixed window reaches them on
+// small or oblique boards and biases the whole view) and made point-symmetric
+// about the corner (unbiased whatever the tone curve); corners whose cross
+// leaves the image or that move > 2 px are dropped; each has a covariance
+// (sigma^2 A^-1). Chessboard: cv::findChessboardCorners (all corners or
+// none), then cornerSubPix, no covariance. Returns an observation with no
+// corners when the board is not found; never throws on image content.
 BoardObservation DetectBoard(const cv::Mat& image, const BoardSpec& board);
 
 }  // namespace facework

@@ -75,6 +75,7 @@ struct Residual {
   int view;
   Eigen::Vector3d corner;
   Eigen::Vector2d observed;
+  Eigen::Matrix2d sqrt_information = Eigen::Matrix2d::Identity();
 };
 
 }  // namespace
@@ -217,6 +218,35 @@ RigCalibrationResult CalibrateRig(const BoardSpec& board, const std::vector<Came
       }
     }
   }
+  if (options.use_corner_covariances) {
+    // Each corner weighted by its detector covariance, scaled so that a
+    // corner of the median precision keeps weight 1 (residuals stay in
+    // px-like units, and the px thresholds keep their meaning).
+    std::vector<double> sds;
+    for (int c = 0; c < num_cameras; ++c) {
+      for (const auto& [view, obs] : state[c].views) {
+        for (const Eigen::Matrix2d& cov : obs->corner_covariances_px2) sds.push_back(std::sqrt(0.5 * cov.trace()));
+      }
+    }
+    if (!sds.empty()) {
+      std::nth_element(sds.begin(), sds.begin() + static_cast<long>(sds.size() / 2), sds.end());
+      const double reference_var = std::pow(sds[sds.size() / 2], 2);
+      size_t i = 0;
+      for (int c = 0; c < num_cameras; ++c) {
+        for (const auto& [view, obs] : state[c].views) {
+          const bool has = obs->corner_covariances_px2.size() == obs->size();
+          for (size_t k = 0; k < obs->size(); ++k, ++i) {
+            if (!has) continue;
+            const Eigen::Matrix2d information = reference_var * obs->corner_covariances_px2[k].inverse();
+            const Eigen::LLT<Eigen::Matrix2d> llt(information);
+            if (llt.info() == Eigen::Success && information.allFinite()) {
+              residuals[i].sqrt_information = llt.matrixL().transpose();
+            }
+          }
+        }
+      }
+    }
+  }
   std::vector<std::array<double, CameraIntrinsics::kNumParams>> intrinsics(num_cameras);
   std::vector<PoseBlock> camera_poses(num_cameras);
   std::vector<PoseBlock> board_poses(num_views);
@@ -233,7 +263,7 @@ RigCalibrationResult CalibrateRig(const BoardSpec& board, const std::vector<Came
     for (size_t i = 0; i < residuals.size(); ++i) {
       if (!inlier[i]) continue;
       const Residual& r = residuals[i];
-      problem.AddResidualBlock(BoardReprojectionError::Create(r.corner, r.observed),
+      problem.AddResidualBlock(BoardReprojectionError::Create(r.corner, r.observed, r.sqrt_information),
                                robust ? new ceres::HuberLoss(options.huber_px) : nullptr, intrinsics[r.camera].data(),
                                camera_poses[r.camera].q, camera_poses[r.camera].t, board_poses[r.view].q,
                                board_poses[r.view].t);
@@ -268,10 +298,12 @@ RigCalibrationResult CalibrateRig(const BoardSpec& board, const std::vector<Came
       throw Error(StrCat("calibration: the bundle adjustment failed: ", summary.message));
     }
   };
-  auto residual_norm = [&](size_t i) {
+  // The residual's norm, whitened (as the adjustment sees it) or in px.
+  auto residual_norm = [&](size_t i, bool whitened = true) {
     const Residual& r = residuals[i];
     double e[2] = {0, 0};
-    if (!BoardReprojectionError(r.corner, r.observed)(intrinsics[r.camera].data(), camera_poses[r.camera].q,
+    const Eigen::Matrix2d w = whitened ? r.sqrt_information : Eigen::Matrix2d::Identity();
+    if (!BoardReprojectionError(r.corner, r.observed, w)(intrinsics[r.camera].data(), camera_poses[r.camera].q,
                                                       camera_poses[r.camera].t, board_poses[r.view].q,
                                                       board_poses[r.view].t, e)) {
       return std::numeric_limits<double>::infinity();  // behind the camera
@@ -338,7 +370,7 @@ RigCalibrationResult CalibrateRig(const BoardSpec& board, const std::vector<Came
   double total = 0;
   for (size_t i = 0; i < residuals.size(); ++i) {
     if (!inlier[i]) continue;
-    const double e2 = std::pow(residual_norm(i), 2);
+    const double e2 = std::pow(residual_norm(i, false), 2);
     camera_sum[residuals[i].camera] += e2;
     camera_count[residuals[i].camera]++;
     auto& vs = view_sums[{residuals[i].camera, residuals[i].view}];

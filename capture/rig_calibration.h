@@ -39,6 +39,11 @@ struct RigCalibrationOptions {
   // on two sample sessions (docs/RESULTS.md).
   double bad_view_ratio = 2.0;
   double bad_view_floor_px = 0.3;
+  // Weight each corner by the covariance its detector estimated
+  // (BoardObservation::corner_covariances_px2; views without one keep
+  // weight 1), scaled so that a corner of median precision has weight 1. The
+  // outlier and bad-view tests then see whitened residuals.
+  bool use_corner_covariances = true;
   int max_iterations = 200;
   int threads = 0;                // 0: all cores
   void Check() const;

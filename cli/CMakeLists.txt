@@ -4,6 +4,7 @@ facework_add_library(cli
     capture_commands.cc
     command.cc
     export_command.cc
+    fitting_commands.cc
     check_command.cc
     labels_command.cc
     progress_bar.cc

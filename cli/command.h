@@ -52,6 +52,7 @@ void AddRunCommand(CLI::App* app);
 void AddLabelsCommands(CLI::App* app);  // labels convert, labels compare
 void AddExportCommands(CLI::App* app);  // export units
 void AddCaptureCommands(CLI::App* app);  // track, triangulate, fill, export
+void AddFittingCommands(CLI::App* app);  // fit, pca, analyze
 
 // The steps, shared by their own command and `run`.
 void RunCheck(const CommonOptions& options);
@@ -75,6 +76,20 @@ void RunExport(const CommonOptions& options, const ExportFlags& flags);
 // The `export` step, created on first use: by itself it writes the 3-D beads
 // (--format c3d|trc|csv); its subcommands export other things (`units`).
 CLI::App* ExportCommand(CLI::App* app);
+
+struct FitFlags {
+  std::string mesh;  // --mesh FILE (.obj or .wfm); default MediaPipe's canonical face
+};
+void RunFit(const CommonOptions& options, const FitFlags& flags);
+struct PcaFlags {
+  std::string recipe;  // --recipe FILE
+  std::string phones;  // --phones FILE: phone classes for recipes that select frames by class
+};
+void RunPca(const CommonOptions& options, const PcaFlags& flags);
+struct AnalyzeFlags {
+  bool no_meshes = false;  // --no-meshes: skip mesh/frame_*.obj
+};
+void RunAnalyze(const CommonOptions& options, const AnalyzeFlags& flags);
 
 // Where a step writes: --out, or the session's derived folder.
 std::filesystem::path OutputDir(const CommonOptions& options, const Session& session);

@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   facework::AddCheckCommand(&app);
   facework::AddCalibrateCommand(&app);
   facework::AddCaptureCommands(&app);
+  facework::AddFittingCommands(&app);
   facework::AddRunCommand(&app);
   facework::AddLabelsCommands(&app);
   facework::AddExportCommands(&app);

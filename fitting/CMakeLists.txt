@@ -5,6 +5,7 @@ facework_add_library(fitting
     face_mesh.cc
     guided_pca.cc
     head_pose.cc
+    mesh_fitting.cc
     model_tracking.cc
   PUBLIC_DEPS
     facework::capture

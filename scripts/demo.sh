@@ -20,4 +20,7 @@ cat <<SUMMARY
      ground truth:  $OUT/session/ground_truth/ (never read by the pipeline)
    corpus for the HMM stage:          $OUT/corpus
    pipeline outputs:                  $OUT/session/derived/
+     calibration, 2-D tracks, 3-D beads: calibration.json tracks/ beads_3d*.ftraj beads.c3d
+     head pose, fitted mesh, model:      head_pose.ftraj face_fitted.obj model.json
+     articulation (model-based):         articulation/<utterance>.csv, mesh/frame_*.obj
 SUMMARY

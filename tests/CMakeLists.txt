@@ -1,6 +1,7 @@
 add_subdirectory(core)
 add_subdirectory(segmentation)
 add_subdirectory(capture)
+add_subdirectory(hmm)
 add_subdirectory(fitting)
 add_subdirectory(samples)
 add_subdirectory(cli)

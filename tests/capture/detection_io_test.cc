@@ -24,7 +24,8 @@ BeadDetection Make(double u, double v, int colour) {
 }
 
 TEST(DetectionIoTest, RoundTripsFramesInOrder) {
-  const fs::path path = fs::path(testing::TempDir()) / "cam.fdet";
+  const fs::path path = fs::path(testing::TempDir()) / "detection_io_roundtrip.fdet";
+  fs::remove(path);
   DetectionWriter w(path, 4);
   w.Add(0, {Make(1.25, 2.5, 0), Make(100.125, 7, 3)});
   w.Add(2, {});

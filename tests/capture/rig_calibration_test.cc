@@ -85,6 +85,44 @@ TEST(CalibrateRig, RecoversASyntheticRig) {
   EXPECT_LT(after, before);
 }
 
+// Corners of known, unequal precision: weighted by their covariances, the
+// adjustment must beat the unweighted one that trusts the noisy corners as
+// much as the good ones.
+TEST(CalibrateRig, WeightsCornersByTheirCovariance) {
+  const std::vector<Camera> truth = MakeCameraRig(CameraRigOptions{}, 5);
+  const BoardSpec board = DefaultCalibrationBoard();
+  const std::vector<Rigid3d> poses = MakeBoardPoses(board, 30, 6);
+  std::vector<CameraViews> views = Observe(truth, poses, board, 0.0, 7);
+  Rng rng(8);
+  for (CameraViews& c : views) {
+    for (BoardObservation& o : c.observations) {
+      for (size_t k = 0; k < o.size(); ++k) {
+        // Every third corner is ten times noisier, and along x only.
+        const bool noisy = k % 3 == 0;
+        const double sx = noisy ? 0.5 : 0.05, sy = 0.05;
+        o.corners_px[k] += Eigen::Vector2d(rng.Normal(0, sx), rng.Normal(0, sy));
+        o.corner_covariances_px2.push_back(Eigen::Vector2d(sx * sx, sy * sy).asDiagonal());
+      }
+    }
+  }
+  const auto worst_principal_px = [&](const RigCalibrationResult& r) {
+    double worst = 0;
+    for (size_t c = 0; c < truth.size(); ++c) {
+      const CameraIntrinsics& e = r.calibration.cameras[c].camera.intrinsics;
+      worst = std::max(worst, std::hypot(e.cx() - truth[c].intrinsics.cx(), e.cy() - truth[c].intrinsics.cy()));
+    }
+    return worst;
+  };
+  RigCalibrationOptions options;
+  const RigCalibrationResult weighted = CalibrateRig(board, views, options, NullJob());
+  options.use_corner_covariances = false;
+  const RigCalibrationResult unweighted = CalibrateRig(board, views, options, NullJob());
+  EXPECT_LT(worst_principal_px(weighted), worst_principal_px(unweighted));
+  EXPECT_LT(worst_principal_px(weighted), 3.0);
+  // rms_px stays the plain pixel RMS, which the weighting cannot lower.
+  EXPECT_GE(weighted.rms_px, unweighted.rms_px - 1e-9);
+}
+
 TEST(CalibrateRig, InvalidInput) {
   const BoardSpec board = DefaultCalibrationBoard();
   const std::vector<Camera> truth = MakeCameraRig(CameraRigOptions{}, 5);

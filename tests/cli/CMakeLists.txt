@@ -6,3 +6,8 @@ add_dependencies(test_cli_cli facework)
 facework_add_test(cli labels_cli DEPS facework::segmentation)
 target_compile_definitions(test_cli_labels_cli PRIVATE FACEWORK_BINARY="$<TARGET_FILE:facework>")
 add_dependencies(test_cli_labels_cli facework)
+
+# fit, pca, analyze end to end (issue 5).
+facework_add_test(cli fitting_cli DEPS facework::fitting)
+target_compile_definitions(test_cli_fitting_cli PRIVATE FACEWORK_BINARY="$<TARGET_FILE:facework>")
+add_dependencies(test_cli_fitting_cli facework)

@@ -1,0 +1,312 @@
+// Trains context-independent (phone) and context-dependent (triphone) HMMs
+// on the virtual speaker's corpus with hmm/hmm_training.h, the HTK recipe
+// HInit -> HRest -> HERest, then clones triphones from the phones and
+// re-estimates them embedded (issue #6, parts 2, 3 and 9). Prints the
+// log-likelihood per frame of every iteration, the time of every stage, and
+// the test-set average log-likelihood per frame of CI vs CD models (unseen
+// triphones backed off to their phone), with free boundaries and with the
+// models pinned to the labels. It also checks on the real sets that one and
+// two threads train bit-identical models and that the MMFs read back exactly.
+//
+//   facework synth corpus /tmp/corpus
+//   bench_hmm_training_eval [--corpus /tmp/corpus] [--threads 2]
+//                           [--params ground_truth|measured] [--window W]
+//                           [--init-iterations 5] [--iterations 5]
+//                           [--cd-iterations 3] [--min-triphone-count 5]
+//                           [--out DIR]
+//
+// --params ground_truth reads ground_truth/params/<id>.ftraj (the generator's
+// articulatory parameters), measured reads params/<id>.ftraj (with
+// measurement noise). --window W restricts embedded re-estimation to ±W
+// frames around the acoustic boundaries (default: free). Besides the full
+// triphone set, a second CD set keeps only the triphones seen at least
+// --min-triphone-count times in training and labels the rarer ones with their
+// phone (a crude stand-in for the state tying of part 4). --out writes the
+// final cmp/dur MMFs there.
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "bench/timing.h"
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/json_reader.h"
+#include "core/strings.h"
+#include "core/trajectory_io.h"
+#include "hmm/delta_windows.h"
+#include "hmm/hmm_training.h"
+#include "hmm/htk_mmf_io.h"
+#include "hmm/training_data.h"
+#include "segmentation/tier_io.h"
+
+namespace facework {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Args {
+  fs::path corpus = "/tmp/corpus";
+  int threads = 2;
+  std::string params = "ground_truth";
+  int window = -1;
+  int init_iterations = 5;
+  int iterations = 5;
+  int cd_iterations = 3;
+  int min_triphone_count = 5;
+  fs::path out;
+};
+
+Args ParseArgs(int argc, char** argv) {
+  Args args;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&]() -> std::string {
+      if (i + 1 >= argc) throw Error(StrCat(a, ": expected a value"));
+      return argv[++i];
+    };
+    if (a == "--corpus") {
+      args.corpus = next();
+    } else if (a == "--threads") {
+      args.threads = std::stoi(next());
+    } else if (a == "--params") {
+      args.params = next();
+      if (args.params != "ground_truth" && args.params != "measured") {
+        throw Error("--params: expected ground_truth or measured, got " + args.params);
+      }
+    } else if (a == "--window") {
+      args.window = std::stoi(next());
+    } else if (a == "--init-iterations") {
+      args.init_iterations = std::stoi(next());
+    } else if (a == "--iterations") {
+      args.iterations = std::stoi(next());
+    } else if (a == "--cd-iterations") {
+      args.cd_iterations = std::stoi(next());
+    } else if (a == "--min-triphone-count") {
+      args.min_triphone_count = std::stoi(next());
+    } else if (a == "--out") {
+      args.out = next();
+    } else {
+      throw Error("unknown argument " + a);
+    }
+  }
+  return args;
+}
+
+struct Corpus {
+  std::vector<TrainingUtterance> train;
+  std::vector<TrainingUtterance> test;
+  int num_channels = 0;
+};
+
+Corpus LoadCorpus(const Args& args, const DeltaWindows& windows) {
+  const fs::path index = args.corpus / "corpus.json";
+  const nlohmann::json json = JsonValue::ParseFile(index);
+  const JsonValue root(json, index.string(), "");
+  const JsonValue list = root.Member("utterances");
+  Corpus corpus;
+  for (size_t i = 0; i < list.ArraySize(); ++i) {
+    const JsonValue u = list.Element(i);
+    const std::string id = u.Member("id").Identifier();
+    const std::string set = u.Member("set").String();
+    const fs::path params = args.params == "ground_truth" ? args.corpus / "ground_truth" / "params" / (id + ".ftraj")
+                                                          : args.corpus / u.Member("params").String();
+    const Trajectory trajectory = ReadTrajectory(params);
+    corpus.num_channels = trajectory.num_channels();
+    const TierDocument doc = ReadTiers(args.corpus / u.Member("labels").String());
+    const IntervalTier* phones = doc.FindIntervalTier("phones");
+    if (phones == nullptr) throw Error(StrCat(u.Member("labels").String(), ": expected a tier \"phones\""));
+    TrainingUtterance utt = MakeTrainingUtterance(id, trajectory, *phones, windows);
+    (set == "test" ? corpus.test : corpus.train).push_back(std::move(utt));
+  }
+  return corpus;
+}
+
+// Replaces every triphone seen fewer than min_count times in `train` by its
+// central phone, in both sets.
+void MapRareTriphones(int min_count, std::vector<TrainingUtterance>* train, std::vector<TrainingUtterance>* test) {
+  std::map<std::string, int> counts;
+  for (const TrainingUtterance& u : *train) {
+    for (const LabelledSegment& s : u.segments) ++counts[s.label];
+  }
+  for (std::vector<TrainingUtterance>* set : {train, test}) {
+    for (TrainingUtterance& u : *set) {
+      for (LabelledSegment& s : u.segments) {
+        const auto it = counts.find(s.label);
+        if (it == counts.end() || it->second < min_count) s.label = CentralPhone(s.label);
+      }
+    }
+  }
+}
+
+void PrintIteration(const TrainingIteration& it) {
+  std::printf("  %-10s it %2d  LL/frame %10.4f  frames %6lld  units %5lld  floored %4d  low-occ %4d  %6.2f s\n",
+              it.stage.c_str(), it.iteration, it.log_likelihood_per_frame, static_cast<long long>(it.num_frames),
+              static_cast<long long>(it.num_units), it.num_floored, it.num_low_occupancy, it.seconds);
+  std::fflush(stdout);
+}
+
+void PrintWarnings(const TrainingSummary& summary) {
+  const size_t shown = std::min<size_t>(summary.warnings.size(), 4);
+  for (size_t i = 0; i < shown; ++i) std::printf("    warning: %s\n", summary.warnings[i].c_str());
+  if (summary.warnings.size() > shown) std::printf("    ... %zu more warnings\n", summary.warnings.size() - shown);
+}
+
+int Run(int argc, char** argv) {
+  const Args args = ParseArgs(argc, argv);
+  const DeltaWindows windows;  // static, Δ {-0.5, 0, 0.5}, ΔΔ {1, -2, 1}
+  Corpus corpus;
+  const double load_s = SecondsOf([&] { corpus = LoadCorpus(args, windows); });
+  int64_t train_frames = 0;
+  for (const TrainingUtterance& u : corpus.train) train_frames += u.num_frames();
+  std::printf(
+      "corpus %s: %zu train / %zu test utterances, %lld train frames, %d channels (%s) x %d windows = %lld "
+      "features; loaded in %.2f s\n",
+      args.corpus.string().c_str(), corpus.train.size(), corpus.test.size(), static_cast<long long>(train_frames),
+      corpus.num_channels, args.params.c_str(), windows.num_windows(),
+      static_cast<long long>(corpus.train.front().features.cols()), load_s);
+
+  HmmTrainingOptions options;
+  options.num_threads = args.threads;
+  options.convergence_threshold = 1e-4;
+  options.on_iteration = PrintIteration;
+  std::vector<std::pair<std::string, double>> timings;
+
+  // Context-independent models: HInit, HRest, HERest.
+  HmmModelSet ci;
+  std::printf("\nCI models (phones), %d states, variance floor %.2f x global, %d threads\n", options.num_states,
+              options.variance_floor_fraction, options.num_threads);
+  options.max_iterations = args.init_iterations;
+  TrainingSummary s = InitializeModels(corpus.train, {}, options, &ci);
+  ci.parameter_kind = kHtkUser | kHtkQualD | kHtkQualA;
+  PrintWarnings(s);
+  timings.emplace_back("CI init (HInit: uniform + Viterbi)", s.seconds);
+  options.max_iterations = args.iterations;
+  s = ReestimateInSegments(corpus.train, options, &ci);
+  PrintWarnings(s);
+  timings.emplace_back("CI segmental (HRest)", s.seconds);
+  options.window_frames = args.window;
+  s = ReestimateEmbedded(corpus.train, options, &ci);
+  PrintWarnings(s);
+  timings.emplace_back(
+      StrCat("CI embedded (HERest, window ", args.window < 0 ? std::string("free") : StrCat("+-", args.window), ")"),
+      s.seconds);
+  std::printf("  %zu models, %zu states\n", ci.models.size(), ci.states.size());
+
+  // Context-dependent models: clone the triphones of the train set, HERest.
+  const std::vector<TrainingUtterance> train_cd = WithTriphoneLabels(corpus.train);
+  HmmModelSet cd;
+  const double clone_s = SecondsOf([&] { cd = CloneTriphones(ci, DistinctLabels(train_cd)); });
+  timings.emplace_back("CD clone (HHEd CL)", clone_s);
+  std::printf("\nCD models (triphones): %zu models (%zu triphones + %zu phones for back-off), %zu states\n",
+              cd.models.size(), cd.models.size() - ci.models.size(), ci.models.size(), cd.states.size());
+  options.max_iterations = args.cd_iterations;
+  const HmmModelSet cd_start = cd;
+  s = ReestimateEmbedded(train_cd, options, &cd);
+  PrintWarnings(s);
+  timings.emplace_back("CD embedded (HERest)", s.seconds);
+
+  std::vector<TrainingUtterance> train_frequent = train_cd;
+  std::vector<TrainingUtterance> test_frequent = WithTriphoneLabels(corpus.test);
+  MapRareTriphones(args.min_triphone_count, &train_frequent, &test_frequent);
+  HmmModelSet frequent = CloneTriphones(ci, DistinctLabels(train_frequent));
+  std::printf(
+      "\nCD models, triphones seen >= %d times: %zu triphones (the rest labelled with their phone), "
+      "%zu states\n",
+      args.min_triphone_count, frequent.models.size() - ci.models.size(), frequent.states.size());
+  s = ReestimateEmbedded(train_frequent, options, &frequent);
+  PrintWarnings(s);
+  timings.emplace_back(StrCat("CD >= ", args.min_triphone_count, " embedded (HERest)"), s.seconds);
+
+  // Determinism on the real data: one CD iteration on 1 and on 2 threads.
+  HmmTrainingOptions one = options;
+  one.on_iteration = nullptr;
+  one.max_iterations = 1;
+  one.num_threads = 1;
+  HmmTrainingOptions two = one;
+  two.num_threads = 2;
+  HmmModelSet a = cd_start;
+  HmmModelSet b = cd_start;
+  const double one_s = SecondsOf([&] { ReestimateEmbedded(train_cd, one, &a); });
+  const double two_s = SecondsOf([&] { ReestimateEmbedded(train_cd, two, &b); });
+  std::printf("\none CD embedded iteration: 1 thread %.2f s, 2 threads %.2f s, models bit-identical: %s\n", one_s,
+              two_s, a == b ? "yes" : "NO");
+
+  // MMF round trip of the trained sets.
+  bool round_trip = true;
+  const fs::path out = args.out.empty() ? fs::temp_directory_path() / "facework_hmm_training_eval" : args.out;
+  CreateFolders(out);
+  const double io_s = SecondsOf([&] {
+    for (const auto& [name, set] : {std::pair<std::string, const HmmModelSet*>{"ci", &ci}, {"cd", &cd}}) {
+      WriteHtkMmf(*set, out / (name + "_cmp.mmf"));
+      WriteHtkDurationMmf(*set, out / (name + "_dur.mmf"));
+      HmmModelSet read = ReadHtkMmf(out / (name + "_cmp.mmf"));
+      ReadHtkDurationMmf(out / (name + "_dur.mmf"), &read);
+      round_trip = round_trip && read == *set;
+    }
+  });
+  std::printf("MMF write + read of CI and CD sets (%s): %.2f s, exact round trip: %s\n", out.string().c_str(), io_s,
+              round_trip ? "yes" : "NO");
+
+  // Scores.
+  std::vector<TrainingUtterance> test_cd = WithTriphoneLabels(corpus.test);
+  int64_t test_segments = 0;
+  for (const TrainingUtterance& u : test_cd) test_segments += static_cast<int64_t>(u.segments.size());
+  const int64_t backed_off = BackOffUnknownLabels(cd, &test_cd);
+  std::printf("\ntest set: %lld segments, %lld triphones unseen in training backed off to their phone\n",
+              static_cast<long long>(test_segments), static_cast<long long>(backed_off));
+  std::printf("\n%-34s %14s %14s\n", "average log-likelihood per frame", "free bounds", "labels (W=0)");
+  HmmTrainingOptions free_options = options;
+  free_options.window_frames = -1;
+  HmmTrainingOptions pinned = options;
+  pinned.window_frames = 0;
+  const std::vector<TrainingUtterance>& train_ci = corpus.train;
+  struct Row {
+    const char* name;
+    const HmmModelSet* set;
+    const std::vector<TrainingUtterance>* data;
+  };
+  double score_s = 0;
+  BackOffUnknownLabels(frequent, &test_frequent);
+  const std::string frequent_train = StrCat("CD >= ", args.min_triphone_count, ", train");
+  const std::string frequent_test = StrCat("CD >= ", args.min_triphone_count, ", test");
+  for (const Row& row : {Row{"CI, train", &ci, &train_ci}, Row{"CD, train", &cd, &train_cd},
+                         Row{frequent_train.c_str(), &frequent, &train_frequent}, Row{"CI, test", &ci, &corpus.test},
+                         Row{"CD, test", &cd, &test_cd}, Row{frequent_test.c_str(), &frequent, &test_frequent}}) {
+    ScoreSummary f, p;
+    score_s += SecondsOf([&] {
+      f = ScoreUtterances(*row.set, *row.data, free_options);
+      p = ScoreUtterances(*row.set, *row.data, pinned);
+    });
+    std::printf("%-34s %14.4f %14.4f   (%lld frames, %lld utterances)\n", row.name, f.log_likelihood_per_frame,
+                p.log_likelihood_per_frame, static_cast<long long>(f.num_frames),
+                static_cast<long long>(f.num_utterances));
+  }
+  timings.emplace_back("scoring (12 forward passes)", score_s);
+
+  std::printf("\n%-44s %8s\n", "stage", "time [s]");
+  double total = load_s;
+  std::printf("%-44s %8.2f\n", "load corpus + features", load_s);
+  for (const auto& [stage, seconds] : timings) {
+    std::printf("%-44s %8.2f\n", stage.c_str(), seconds);
+    total += seconds;
+  }
+  std::printf("%-44s %8.2f\n", "total (without the 1-vs-2-thread check)", total);
+  return a == b && round_trip ? 0 : 1;
+}
+
+}  // namespace
+}  // namespace facework
+
+int main(int argc, char** argv) {
+  try {
+    return facework::Run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_hmm_training_eval: %s\n", e.what());
+    return 1;
+  }
+}

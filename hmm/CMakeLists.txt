@@ -1,0 +1,17 @@
+# Trajectory HMMs: dynamic features, parameter generation, HTK file formats,
+# the model set and its training.
+facework_add_library(hmm
+  SOURCES
+    delta_windows.cc
+    forward_backward.cc
+    hmm_model.cc
+    hmm_statistics.cc
+    hmm_training.cc
+    htk_mmf_io.cc
+    htk_param_io.cc
+    mlpg.cc
+    training_data.cc
+  PUBLIC_DEPS
+    facework::core
+    facework::segmentation
+)

@@ -1,0 +1,94 @@
+#include "capture/board_detector.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <opencv2/aruco/charuco.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "capture/board.h"
+#include "samples/board_footage.h"
+#include "samples/camera_rig.h"
+#include "samples/renderer.h"
+
+namespace facework {
+namespace {
+
+// The virtual speaker's board in front of one of its cameras, rendered at the
+// generator's poses; the detected ChArUco corners must sit on the true
+// projections, without a shared shift, and carry a covariance; and be better
+// than cv::cornerSubPix with a fixed window started from the same ArUco
+// interpolation (the previous detector).
+TEST(DetectBoard, CharucoCornersOnRenderedViews) {
+  const std::vector<Camera> cameras = MakeCameraRig(CameraRigOptions{}, 3);
+  const BoardSpec board = DefaultCalibrationBoard();
+  const std::vector<Rigid3d> poses = MakeBoardPoses(board, 10, 4);
+  const double px_per_m = 8000.0;
+  const cv::Mat pattern = DrawBoardPattern(board, px_per_m);
+  const std::vector<Eigen::Vector3d> corners = BoardCorners(board);
+  std::vector<double> errors, biases, baseline;
+  int views = 0;
+  const cv::Ptr<cv::aruco::CharucoBoard> charuco = CreateCharucoBoard(board);
+  for (size_t c = 0; c < 2; ++c) {
+    const FaceRenderer renderer(cameras[c], CameraLook::Random(11 + c), 12 + c);
+    for (size_t p = 0; p < poses.size(); ++p) {
+      cv::Mat image;
+      int in_view = 0;
+      RenderBoardView(renderer, board, pattern, px_per_m, poses[p], 100 * c + p, &image, &in_view);
+      const BoardObservation o = DetectBoard(image, board);
+      ASSERT_EQ(o.corner_covariances_px2.size(), o.size());
+      EXPECT_LE(static_cast<int>(o.size()), in_view);
+      if (o.size() < 6) continue;
+      ++views;
+      Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+      for (size_t k = 0; k < o.size(); ++k) {
+        const Eigen::Vector2d truth = *cameras[c].Project(poses[p] * corners[o.corner_ids[k]]);
+        errors.push_back((o.corners_px[k] - truth).norm());
+        mean += (o.corners_px[k] - truth) / static_cast<double>(o.size());
+        const Eigen::Matrix2d& cov = o.corner_covariances_px2[k];
+        EXPECT_GT(cov.determinant(), 0.0);
+        EXPECT_LT(std::sqrt(cov.trace()), 1.0);
+      }
+      biases.push_back(mean.norm());
+      cv::Mat grey;
+      cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
+      std::vector<int> marker_ids, ids;
+      std::vector<std::vector<cv::Point2f>> markers;
+      std::vector<cv::Point2f> start;
+      cv::aruco::detectMarkers(grey, charuco->dictionary, markers, marker_ids);
+      cv::aruco::interpolateCornersCharuco(markers, marker_ids, grey, charuco, start, ids);
+      cv::cornerSubPix(grey, start, cv::Size(5, 5), cv::Size(-1, -1),
+                       cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 60, 1e-3));
+      for (size_t k = 0; k < start.size(); ++k) {
+        const Eigen::Vector2d truth = *cameras[c].Project(poses[p] * corners[ids[k]]);
+        baseline.push_back((Eigen::Vector2d(start[k].x, start[k].y) - truth).norm());
+      }
+    }
+  }
+  ASSERT_GE(views, 10);
+  std::sort(errors.begin(), errors.end());
+  std::sort(biases.begin(), biases.end());
+  std::sort(baseline.begin(), baseline.end());
+  EXPECT_LT(errors[errors.size() / 2], 0.08) << "median corner error [px]";
+  EXPECT_LT(errors[errors.size() * 95 / 100], 0.5) << "95th percentile corner error [px]";
+  EXPECT_LT(errors[errors.size() / 2], baseline[baseline.size() / 2]);
+  EXPECT_LT(errors[errors.size() * 95 / 100], baseline[baseline.size() * 95 / 100]);
+  std::printf("corner error [px]: median %.3f, p95 %.3f (cornerSubPix %.3f, %.3f); worst view bias %.3f\n",
+              errors[errors.size() / 2], errors[errors.size() * 95 / 100], baseline[baseline.size() / 2],
+              baseline[baseline.size() * 95 / 100], biases.back());
+  EXPECT_LT(biases.back(), 0.2) << "worst mean error of a view [px]";
+}
+
+TEST(DetectBoard, Empty) {
+  const BoardSpec board = DefaultCalibrationBoard();
+  EXPECT_EQ(DetectBoard(cv::Mat(), board).size(), 0u);
+  const BoardObservation blank = DetectBoard(cv::Mat(480, 640, CV_8UC3, cv::Scalar(128, 128, 128)), board);
+  EXPECT_EQ(blank.size(), 0u);
+  EXPECT_TRUE(blank.corner_covariances_px2.empty());
+}
+
+}  // namespace
+}  // namespace facework

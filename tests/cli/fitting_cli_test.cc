@@ -1,0 +1,87 @@
+// facework fit / pca / analyze end to end on a small generated session, and
+// their errors on bad input.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "capture/marker_set.h"
+#include "core/trajectory_io.h"
+#include "fitting/articulatory_model.h"
+#include "tests/cli/cli_test_util.h"
+
+namespace fs = std::filesystem;
+
+namespace facework {
+namespace {
+
+class FittingCli : public testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new fs::path(fs::temp_directory_path() / ("facework_fitting_cli_" + std::to_string(::getpid())));
+    fs::remove_all(*dir_);
+    const RunResult synth =
+        RunFacework("synth session " + dir_->string() + " --utterances 1 --cameras 3 --board-poses 14 --quiet");
+    ASSERT_EQ(synth.status, 0) << synth.out;
+  }
+  static void TearDownTestSuite() {
+    fs::remove_all(*dir_);
+    delete dir_;
+  }
+  static fs::path* dir_;
+};
+fs::path* FittingCli::dir_ = nullptr;
+
+TEST_F(FittingCli, StepsNeedTheirInputs) {
+  // Before anything ran: each step names the file it misses and the step that makes it.
+  const RunResult analyze = RunFacework("analyze --session " + dir_->string());
+  EXPECT_EQ(analyze.status, 1);
+  EXPECT_NE(analyze.out.find("model.json: missing; expected the output of `facework pca`"), std::string::npos)
+      << analyze.out;
+  const RunResult fit = RunFacework("fit --session " + dir_->string());
+  EXPECT_EQ(fit.status, 1);
+  EXPECT_NE(fit.out.find("beads_3d.ftraj: missing; expected the output of `facework triangulate`"), std::string::npos)
+      << fit.out;
+}
+
+TEST_F(FittingCli, RunGivesArticulationAndMeshes) {
+  const RunResult run = RunFacework("run --quiet --session " + dir_->string());
+  ASSERT_EQ(run.status, 0) << run.out;
+  const fs::path derived = *dir_ / "derived";
+  for (const char* f : {"head_pose.ftraj", "beads_head.ftraj", "mesh_fit.json", "face_fitted.obj", "model.json",
+                        "articulation/session.ftraj", "articulation/session.csv", "articulation/utt01.csv",
+                        "articulation/head_pose.ftraj", "mesh/frame_000000.obj"}) {
+    EXPECT_TRUE(fs::exists(derived / f)) << f;
+  }
+  const ArticulatoryModel model = ReadArticulatoryModel(derived / "model.json");
+  EXPECT_EQ(model.num_parameters(), 6);
+  EXPECT_TRUE(model.mesh.has_value());
+  const Trajectory params = ReadTrajectory(derived / "articulation" / "session.ftraj");
+  EXPECT_EQ(params.channel_names(), model.pca.names);
+  EXPECT_GT(params.CountValid(), params.num_frames() * params.num_channels() * 9 / 10);
+  // The parameters stay inside a margin of the range they were learnt on.
+  for (int64_t f = 0; f < params.num_frames(); ++f) {
+    for (int k = 0; k < params.num_channels(); ++k) {
+      if (!params.IsValid(f, k)) continue;
+      const double span = model.parameter_max[k] - model.parameter_min[k];
+      EXPECT_GT(params.value(f, k), model.parameter_min[k] - 0.5 * span) << "frame " << f << " " << model.pca.names[k];
+      EXPECT_LT(params.value(f, k), model.parameter_max[k] + 0.5 * span) << "frame " << f << " " << model.pca.names[k];
+    }
+  }
+
+  // A recipe naming an unknown bead is refused with the file and place.
+  const fs::path recipe = *dir_ / "bad_recipe.json";
+  std::ofstream(recipe) << R"({"steps": [{"name": "jaw", "beads": ["b001", "nope"], "frames": "all",
+                               "predictor": "first_component"}]})";
+  const RunResult pca = RunFacework("pca --session " + dir_->string() + " --recipe " + recipe.string());
+  EXPECT_EQ(pca.status, 1);
+  EXPECT_NE(pca.out.find("bad_recipe.json"), std::string::npos) << pca.out;
+  EXPECT_NE(pca.out.find("nope"), std::string::npos) << pca.out;
+  // The earlier model is untouched.
+  EXPECT_EQ(ReadArticulatoryModel(derived / "model.json").pca.names, model.pca.names);
+}
+
+}  // namespace
+}  // namespace facework
