@@ -3,7 +3,7 @@
 // default parameters and with the parameters that give it its best F1 here:
 // recall of visible beads, precision, centroid error (median, 95th
 // percentile) and single-core throughput, full frame and ROI mode.
-//   bench_detection_eval [--session DIR] [--frames N]
+//   bench_detection_eval [--session DIR] [--frames N] [--no-baselines]
 // A bead counts as visible when >= 50 % of it is; a detection of a bead less
 // visible than that is neither right nor wrong. The renderer's visible
 // fraction (ground_truth/projections) counts only what the face hides, not
@@ -24,9 +24,11 @@
 #include "bench/stats.h"
 #include "bench/timing.h"
 #include "capture/bead_detector.h"
+#include "capture/bead_tracker.h"
 #include "capture/calibration_io.h"
 #include "capture/media_reader.h"
 #include "capture/session.h"
+#include "capture/session_tracking.h"
 #include "core/error.h"
 #include "core/trajectory_io.h"
 #include "samples/bead_layout.h"
@@ -59,10 +61,13 @@ struct View {
 // Greedy nearest matching within 2.5 px (colour is not required for the
 // baseline, which has none; ours must also get the colour right), tallied
 // into `s` under the visibility that counts nearer beads and, if not null,
-// into `face_only` under the renderer's visible fraction alone.
+// into `face_only` under the renderer's visible fraction alone; the
+// detection matched to each bead (or -1) into `match_of_truth` if not null.
 void Match(const View& view, const std::vector<Eigen::Vector2d>& found, const std::vector<int>& found_colour,
-           const std::vector<int>& bead_colour, Score* s, Score* face_only = nullptr) {
+           const std::vector<int>& bead_colour, Score* s, Score* face_only = nullptr,
+           std::vector<int>* match_of_truth = nullptr) {
   std::vector<bool> used(found.size(), false);
+  if (match_of_truth) match_of_truth->assign(view.truth.size(), -1);
   const auto tally = [](float visible, int best, double best_d, Score* t) {
     const bool counts = visible >= 0.5f;
     t->truth += counts;
@@ -86,6 +91,7 @@ void Match(const View& view, const std::vector<Eigen::Vector2d>& found, const st
       }
     }
     if (best >= 0) used[best] = true;
+    if (match_of_truth) (*match_of_truth)[b] = best;
     tally(view.visible[b], best, best_d, s);
     if (face_only) tally(view.face_visible[b], best, best_d, face_only);
   }
@@ -153,10 +159,26 @@ void Print(const char* name, const Score& s) {
 int main(int argc, char** argv) {
   fs::path session_dir;
   int max_frames = 200;
-  for (int i = 1; i + 1 < argc; ++i) {
+  bool baselines = true;
+  for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--session") session_dir = argv[++i];
-    if (a == "--frames") max_frames = std::stoi(argv[++i]);
+    if (a == "--help" || a == "-h") {
+      std::printf(
+          "usage: bench_detection_eval [--session DIR] [--frames N] [--no-baselines]\n"
+          "  --session DIR    a session with ground_truth/ (default: a new one-utterance session)\n"
+          "  --frames N       frames per camera (default 200)\n"
+          "  --no-baselines   skip OpenCV's SimpleBlobDetector (its parameter grid takes minutes)\n");
+      return 0;
+    } else if (a == "--no-baselines") {
+      baselines = false;
+    } else if (a == "--session" && i + 1 < argc) {
+      session_dir = argv[++i];
+    } else if (a == "--frames" && i + 1 < argc) {
+      max_frames = std::stoi(argv[++i]);
+    } else {
+      std::fprintf(stderr, "bench_detection_eval: unknown argument \"%s\" (see --help)\n", a.c_str());
+      return 1;
+    }
   }
   try {
     if (session_dir.empty()) {
@@ -198,7 +220,18 @@ int main(int argc, char** argv) {
     }
     Score ours, ours_roi, blob_default, blob_tuned;
     Score ours_face, ours_roi_face, blob_default_face, blob_tuned_face;  // under the renderer's fraction alone
-    BeadDetectorOptions options;
+    Score ours_cold, ours_roi_cold;                                      // timing only: frames cold in memory
+    double window_px_per_frame = 0.0;                                    // ROI windows' area, before merging
+    Score ours_whole, ours_hidden;  // ours, full frame, beads wholly / partly visible
+    // Confidence of ours (full frame) against the error: matches and those
+    // off by more than 0.5 px, per confidence band.
+    constexpr int kBands = 4;
+    const double band_edges[kBands + 1] = {0.0, 0.5, 0.8, 0.95, 1.01};
+    int64_t band_matches[kBands] = {}, band_far[kBands] = {};
+    const BeadTrackerOptions tracker_options;
+    const TrackSessionOptions tracking_options;
+    const BeadDetectorOptions& options = tracking_options.detector;
+    cv::Mat work;  // the frame "just decoded", as in tracking
     for (size_t c = 0; c < cameras.size(); ++c) {
       // The colour model from this camera's first five frames.
       BeadColourModel model = BeadColourModel::FromPalette(session.palette);
@@ -206,35 +239,95 @@ int main(int argc, char** argv) {
       for (size_t f = 0; f < std::min<size_t>(5, cameras[c].size()); ++f) first.push_back(cameras[c][f].image);
       model.Learn(first, options.min_chroma);
       const BeadDetector detector(model, options);
-      std::vector<std::vector<BeadDetection>> found(cameras[c].size());
-      ours.seconds += facework::SecondsOf([&] {
-        for (size_t f = 0; f < cameras[c].size(); ++f) found[f] = detector.Detect(cameras[c][f].image);
-      });
-      ours.frames += static_cast<int64_t>(cameras[c].size());
-      // ROI mode: windows around the previous frame's detections.
-      std::vector<std::vector<BeadDetection>> roi_found(cameras[c].size());
-      std::vector<std::vector<cv::Rect>> windows(cameras[c].size());
-      for (size_t f = 1; f < cameras[c].size(); ++f) {
-        for (const BeadDetection& d : found[f - 1]) {
-          windows[f].emplace_back(static_cast<int>(d.centre_px.x()) - 10, static_cast<int>(d.centre_px.y()) - 10, 21,
-                                  21);
-        }
+      const std::vector<View>& views = cameras[c];
+      // Both modes see each frame as tracking does, just decoded (copied
+      // into one reused buffer, so warm in the cache), and the clock covers
+      // the detector alone. The same frames straight from the stored copies
+      // (cold: 700 MB of frames) are timed apart.
+      const auto timed = [&](const cv::Mat& stored, Score* warm, Score* cold, const auto& detect) {
+        stored.copyTo(work);
+        std::vector<BeadDetection> found;
+        warm->seconds += facework::SecondsOf([&] { found = detect(work); });
+        warm->frames++;
+        cold->seconds += facework::SecondsOf([&] { found = detect(stored); });
+        cold->frames++;
+        return found;
+      };
+      std::vector<std::vector<BeadDetection>> found(views.size()), roi_found(views.size());
+      for (size_t f = 0; f < views.size(); ++f) {
+        found[f] = timed(views[f].image, &ours, &ours_cold, [&](const cv::Mat& m) { return detector.Detect(m); });
       }
-      ours_roi.seconds += facework::SecondsOf([&] {
-        for (size_t f = 1; f < cameras[c].size(); ++f)
-          roi_found[f] = detector.DetectInRois(cameras[c][f].image, windows[f]);
-      });
-      ours_roi.frames += static_cast<int64_t>(cameras[c].size()) - 1;
-      for (size_t f = 0; f < cameras[c].size(); ++f) {
+      // ROI mode as tracking uses it, chained on its own detections from
+      // frame 0's full frame: a window per bead found in frame f - 1, at its
+      // constant-velocity prediction (half size gate + margin) when the same
+      // colour was found within the gate in frame f - 2, else at its last
+      // position (one-frame gate + margin); and a window (re-acquisition
+      // gate + margin) at each bead of frame f - 2 lost in frame f - 1.
+      const double margin = tracking_options.roi_margin_px;
+      const int half_tracked = static_cast<int>(std::ceil(tracker_options.gate_px + margin));
+      const int half_one = static_cast<int>(std::ceil(tracker_options.gate_one_frame_px + margin));
+      const int half_lost = static_cast<int>(std::ceil(tracker_options.gate_reacquire_px + margin));
+      const auto window = [](const Eigen::Vector2d& centre, int half) {
+        return cv::Rect(static_cast<int>(std::lround(centre.x())) - half,
+                        static_cast<int>(std::lround(centre.y())) - half, 2 * half + 1, 2 * half + 1);
+      };
+      const auto nearest = [](const std::vector<BeadDetection>& in, const BeadDetection& d, double gate) {
+        int best = -1;
+        double best_d = gate;
+        for (size_t i = 0; i < in.size(); ++i) {
+          const double e = (in[i].centre_px - d.centre_px).norm();
+          if (in[i].colour == d.colour && e < best_d) best_d = e, best = static_cast<int>(i);
+        }
+        return best;
+      };
+      roi_found[0] = found[0];
+      int64_t window_px = 0;
+      for (size_t f = 1; f < views.size(); ++f) {
+        std::vector<cv::Rect> windows;
+        const std::vector<BeadDetection>& last = roi_found[f - 1];
+        for (const BeadDetection& d : last) {
+          const int p = f >= 2 ? nearest(roi_found[f - 2], d, tracker_options.gate_px) : -1;
+          if (p >= 0) {
+            windows.push_back(window(2.0 * d.centre_px - roi_found[f - 2][p].centre_px, half_tracked));
+          } else {
+            windows.push_back(window(d.centre_px, half_one));
+          }
+        }
+        if (f >= 2) {
+          for (const BeadDetection& d : roi_found[f - 2]) {
+            if (nearest(last, d, tracker_options.gate_px) < 0) windows.push_back(window(d.centre_px, half_lost));
+          }
+        }
+        for (const cv::Rect& w : windows) window_px += w.area();
+        roi_found[f] = timed(views[f].image, &ours_roi, &ours_roi_cold,
+                             [&](const cv::Mat& m) { return detector.DetectInRois(m, windows); });
+      }
+      window_px_per_frame += static_cast<double>(window_px) / std::max<size_t>(1, views.size() - 1);
+      for (size_t f = 0; f < views.size(); ++f) {
         std::vector<Eigen::Vector2d> p, q;
         std::vector<int> k, l;
         for (const BeadDetection& d : found[f]) p.push_back(d.centre_px), k.push_back(d.colour);
-        Match(cameras[c][f], p, k, bead_colour, &ours, &ours_face);
+        std::vector<int> match_of_truth;
+        Match(views[f], p, k, bead_colour, &ours, &ours_face, &match_of_truth);
+        for (size_t b = 0; b < match_of_truth.size(); ++b) {
+          const int i = match_of_truth[b];
+          if (i < 0 || views[f].visible[b] < 0.5f) continue;
+          const double e = (found[f][i].centre_px - views[f].truth[b]).norm();
+          (views[f].visible[b] >= 0.99f ? ours_whole : ours_hidden).errors.push_back(e);
+          for (int band = 0; band < kBands; ++band) {
+            if (found[f][i].confidence < band_edges[band + 1]) {
+              band_matches[band]++;
+              band_far[band] += e > 0.5;
+              break;
+            }
+          }
+        }
         if (f == 0) continue;
         for (const BeadDetection& d : roi_found[f]) q.push_back(d.centre_px), l.push_back(d.colour);
-        Match(cameras[c][f], q, l, bead_colour, &ours_roi, &ours_roi_face);
+        Match(views[f], q, l, bead_colour, &ours_roi, &ours_roi_face);
       }
     }
+    window_px_per_frame /= static_cast<double>(cameras.size());
     // The baseline: cv::SimpleBlobDetector on the grey image.
     const auto run_blob = [&](const cv::SimpleBlobDetector::Params& params, size_t frame_step, Score* s,
                               Score* face_only) {
@@ -250,11 +343,12 @@ int main(int argc, char** argv) {
         }
       }
     };
-    run_blob(cv::SimpleBlobDetector::Params(), 1, &blob_default, &blob_default_face);
+    if (baselines) run_blob(cv::SimpleBlobDetector::Params(), 1, &blob_default, &blob_default_face);
     // Its best F1 over a grid, tuned on every 10th frame.
     cv::SimpleBlobDetector::Params best_params;
     double best_f1 = -1;
     for (const bool by_colour : {false, true}) {
+      if (!baselines) break;
       for (const float min_area : {4.f, 8.f, 12.f}) {
         for (const float max_area : {80.f, 200.f}) {
           for (const float circularity : {0.3f, 0.6f}) {
@@ -281,24 +375,47 @@ int main(int argc, char** argv) {
         }
       }
     }
-    run_blob(best_params, 1, &blob_tuned, &blob_tuned_face);
+    if (baselines) run_blob(best_params, 1, &blob_tuned, &blob_tuned_face);
     std::printf("bead detection on %s: %zu cameras x %zu frames (640x480), %zu beads\n", session_dir.string().c_str(),
                 cameras.size(), cameras[0].size(), session.beads.size());
     std::printf("  %-38s %9s %10s %6s %8s %8s %10s\n", "detector", "recall", "precision", "F1", "med px", "p95 px",
                 "frames/s");
-    Print("OpenCV SimpleBlobDetector (defaults)", blob_default);
-    Print("OpenCV SimpleBlobDetector (best F1)", blob_tuned);
+    if (baselines) {
+      Print("OpenCV SimpleBlobDetector (defaults)", blob_default);
+      Print("OpenCV SimpleBlobDetector (best F1)", blob_tuned);
+    }
     Print("ours, full frame", ours);
     Print("ours, ROI (previous detections)", ours_roi);
     std::printf(
         "  targets: recall >= 99 %%, precision >= 99.5 %%, median <= 0.15 px, p95 <= 0.5 px, >= 2000 frames/s\n");
     std::printf("  with a bead visible by the renderer's fraction alone (nearer beads not counted; before):\n");
-    Print("OpenCV SimpleBlobDetector (defaults)", blob_default_face);
-    Print("OpenCV SimpleBlobDetector (best F1)", blob_tuned_face);
+    if (baselines) {
+      Print("OpenCV SimpleBlobDetector (defaults)", blob_default_face);
+      Print("OpenCV SimpleBlobDetector (best F1)", blob_tuned_face);
+    }
     Print("ours, full frame", ours_face);
     Print("ours, ROI (previous detections)", ours_roi_face);
-    std::printf("  speed-up: %.1fx over tuned SimpleBlobDetector, %.1fx over defaults; ROI %.1fx over full frame\n",
-                ours.Fps() / blob_tuned.Fps(), ours.Fps() / blob_default.Fps(), ours_roi.Fps() / ours.Fps());
+    if (baselines) {
+      std::printf("  speed-up: %.1fx over tuned SimpleBlobDetector, %.1fx over defaults\n",
+                  ours.Fps() / blob_tuned.Fps(), ours.Fps() / blob_default.Fps());
+    }
+    std::printf(
+        "  ROI %.1fx over full frame (frames just decoded, detector timed alone; windows %.0f px^2 a frame "
+        "before merging, %.1f %% of the frame)\n",
+        ours_roi.Fps() / ours.Fps(), window_px_per_frame,
+        100.0 * window_px_per_frame / (cameras[0][0].image.cols * cameras[0][0].image.rows));
+    std::printf("  frames cold in memory: full frame %.0f frames/s, ROI %.0f frames/s, ROI %.1fx\n", ours_cold.Fps(),
+                ours_roi_cold.Fps(), ours_roi_cold.Fps() / ours_cold.Fps());
+    std::printf("  ours, full frame, centroid error: wholly visible beads med %.3f p95 %.3f px (%zu), "
+                "partly hidden med %.3f p95 %.3f px (%zu)\n",
+                ours_whole.Quantile(0.5), ours_whole.Quantile(0.95), ours_whole.errors.size(),
+                ours_hidden.Quantile(0.5), ours_hidden.Quantile(0.95), ours_hidden.errors.size());
+    std::printf("  ours, full frame, by confidence: ");
+    for (int band = 0; band < kBands; ++band) {
+      std::printf("[%.2f, %.2f) %lld matches, %.1f %% > 0.5 px%s", band_edges[band], std::min(1.0, band_edges[band + 1]),
+                  static_cast<long long>(band_matches[band]),
+                  band_matches[band] ? 100.0 * band_far[band] / band_matches[band] : 0.0, band + 1 < kBands ? "; " : "\n");
+    }
   } catch (const Error& e) {
     std::fprintf(stderr, "bench_detection_eval: %s\n", e.what());
     return 1;

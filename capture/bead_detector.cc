@@ -4,11 +4,29 @@
 #include <cmath>
 #include <numeric>
 
+#include <Eigen/Cholesky>
+
 #include "core/error.h"
 #include "core/strings.h"
 
 namespace facework {
 namespace {
+// Pixels of a blob's colour this near it (chessboard distance) join its
+// centroid, down to kRingMinChroma: the chroma threshold scales with the
+// shading and cuts the dark side of a bead off (the centroid then leans
+// towards the light by 0.1-0.2 px), while the saturation weight does not.
+constexpr int kRingPx = 1;
+constexpr int kRingMinChroma = 20;
+// A pixel of another palette colour this near a blob marks it as touching
+// another bead, often one partly in front of the other.
+constexpr int kTouchPx = 2;
+// Confidence factors: for a blob less round than kRoundBead (minor / major
+// axis), and for one touching a bead of another colour.
+constexpr double kRoundBead = 0.8;
+constexpr double kElongatedConfidence = 0.5;
+constexpr double kTouchingConfidence = 0.7;
+// The largest blob box refined [px].
+constexpr int kMaxRefineBox = 64;
 
 double HueDistance(double a, double b) {
   const double d = std::fmod(std::abs(a - b), 360.0);
@@ -88,6 +106,8 @@ struct Scratch {
   std::vector<cv::Rect> rois;
   std::vector<int> row_begin;
   std::vector<cv::Range> pieces, spans;
+  std::vector<uint8_t> distance;  // a blob's box: chessboard distance to the blob, capped
+  std::vector<int8_t> colour;     // a blob's box: palette index, -1 none, -2 low chroma
 };
 
 Scratch& ThreadScratch() {
@@ -119,7 +139,11 @@ void Emit(const BeadDetectorOptions& options, const Moments& m, const Shape& sha
   d.colour = colour;
   d.area_px = m.count;
   d.roundness = shape.roundness;
-  d.confidence = std::min(1.0, shape.roundness * std::min(1.0, m.count / (3.0 * options.min_area_px)));
+  // Blobs less round than a bead seen at up to about 35 degrees from its
+  // normal are mostly beads cut by an occluder or two beads that overlap,
+  // whose centroid is off the bead's centre.
+  const double shape_fit = shape.roundness >= kRoundBead ? shape.roundness : kElongatedConfidence * shape.roundness;
+  d.confidence = std::min(1.0, shape_fit * std::min(1.0, m.count / (3.0 * options.min_area_px)));
   out->push_back(d);
 }
 
@@ -509,7 +533,9 @@ void BeadDetector::DetectInSpans(const cv::Mat& bgr, const cv::Range* spans, con
     if (r.on_border && options_.reject_border_blobs) continue;
     const Shape shape = ShapeOf(r.m);
     if (shape.roundness >= options_.split_roundness || r.m.count < 2 * options_.min_area_px) {
+      const size_t before = out->size();
       Emit(options_, r.m, shape, r.colour, out);
+      if (out->size() > before) Refine(bgr, runs.data(), static_cast<int>(i), &out->back());
       continue;
     }
     // Perhaps several beads that touch: split at the valleys of the blob's
@@ -523,9 +549,75 @@ void BeadDetector::DetectInSpans(const cv::Mat& bgr, const cv::Range* spans, con
         pixels.push_back({x, runs[k].y, PixelWeight(mx, mx - std::min({q[0], q[1], q[2]}))});
       }
     }
+    const size_t before = out->size();
     SplitAndEmit(options_, pixels.data(), pixels.data() + pixels.size(), r.colour, 0, out);
+    // Not split: one blob of low roundness, often a bead cut by an occluder
+    // or two beads that overlap.
+    if (out->size() == before + 1 && out->back().area_px == r.m.count) {
+      Refine(bgr, runs.data(), static_cast<int>(i), &out->back());
+    }
   }
   if (options_.drop_fragments) DropFragments(options_, out);
+}
+
+bool BeadDetector::RefineCentre(const cv::Mat& bgr, const void* runs_in, int root, Eigen::Vector2d* centre,
+                                bool* touching) const {
+  const Run* runs = static_cast<const Run*>(runs_in);
+  int x0 = bgr.cols, x1 = -1, y0 = bgr.rows, y1 = -1;
+  for (int k = root; k >= 0; k = runs[k].next) {
+    x0 = std::min(x0, runs[k].x0), x1 = std::max(x1, runs[k].x1);
+    y0 = std::min(y0, runs[k].y), y1 = std::max(y1, runs[k].y);
+  }
+  // The blob's box with a margin, and each pixel's chessboard distance to
+  // the blob (capped at kTouchPx + 1): work in proportion to the blob.
+  const int bx0 = std::max(0, x0 - kTouchPx), bx1 = std::min(bgr.cols - 1, x1 + kTouchPx);
+  const int by0 = std::max(0, y0 - kTouchPx), by1 = std::min(bgr.rows - 1, y1 + kTouchPx);
+  const int w = bx1 - bx0 + 1, h = by1 - by0 + 1;
+  if (w > kMaxRefineBox || h > kMaxRefineBox) return false;
+  std::vector<uint8_t>& dist = ThreadScratch().distance;
+  dist.assign(w * h, kTouchPx + 1);
+  // Each run marks the rows within r of it, r - 1 of r pixels wider, as
+  // within r (a chessboard dilation run by run), from the outer ring in.
+  for (int r = kTouchPx; r >= 0; --r) {
+    for (int k = root; k >= 0; k = runs[k].next) {
+      const int u0 = std::max(0, runs[k].x0 - r - bx0), u1 = std::min(w - 1, runs[k].x1 + r - bx0);
+      for (int v = std::max(0, runs[k].y - r - by0); v <= std::min(h - 1, runs[k].y + r - by0); ++v) {
+        std::fill(dist.begin() + v * w + u0, dist.begin() + v * w + u1 + 1, static_cast<uint8_t>(r));
+      }
+    }
+  }
+  // The blob's own pixels are in its moments already (the root's, summed).
+  const int own = runs[root].colour;
+  double sw = runs[root].m.w, sx = runs[root].m.wx, sy = runs[root].m.wy;
+  *touching = false;
+  for (int y = 0; y < h; ++y) {
+    const uint8_t* row = bgr.ptr<uint8_t>(by0 + y) + 3 * bx0;
+    const uint8_t* d = dist.data() + y * w;
+    for (int x = 0; x < w; ++x) {
+      if (d[x] == 0 || d[x] > kTouchPx) continue;
+      const uint8_t* p = row + 3 * x;
+      const int mx = std::max({p[0], p[1], p[2]}), chroma = mx - std::min({p[0], p[1], p[2]});
+      if (chroma < kRingMinChroma) continue;
+      const int colour = ColourOf(p[0], p[1], p[2], mx, chroma);
+      if (colour != own) {
+        *touching |= colour >= 0 && chroma >= options_.min_chroma;
+        continue;
+      }
+      if (d[x] > kRingPx) continue;
+      const double weight = PixelWeight(mx, chroma);
+      sw += weight, sx += weight * (bx0 + x), sy += weight * (by0 + y);
+    }
+  }
+  if (sw <= 0) return false;
+  *centre = Eigen::Vector2d(sx / sw, sy / sw);
+  return true;
+}
+
+void BeadDetector::Refine(const cv::Mat& bgr, const void* runs, int root, BeadDetection* d) const {
+  Eigen::Vector2d centre;
+  bool touching = false;
+  if (RefineCentre(bgr, runs, root, &centre, &touching)) d->centre_px = centre;
+  if (touching) d->confidence *= kTouchingConfidence;
 }
 
 std::vector<BeadDetection> BeadDetector::Detect(const cv::Mat& bgr) const {

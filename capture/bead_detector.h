@@ -19,7 +19,11 @@ struct BeadDetection {
   int colour = -1;            // index into the palette
   double area_px = 0.0;       // pixels of the blob
   double roundness = 0.0;     // minor / major axis of its second moments (1: a disc)
-  double confidence = 0.0;    // in [0, 1]: size, roundness and colour fit
+  // In [0, 1]: size and roundness, halved for a blob less round than 0.8
+  // (mostly a bead cut by an occluder or two beads that overlap) and lowered
+  // by 0.7 for one touching a bead of another colour: partly hidden beads,
+  // whose visible part is off-centre, score low.
+  double confidence = 0.0;
 };
 
 // How bead pixels look to one camera: a hue per palette colour, learnt from
@@ -116,6 +120,13 @@ class BeadDetector {
                      std::vector<BeadDetection>* out) const;
   // Palette index of a pixel of the given max and chroma (> 0), or -1.
   int ColourOf(int b, int g, int r, int max, int chroma) const;
+  // The centroid of the blob whose union-find root run is `root` (runs: the
+  // detector's run list) over its pixels and the pixels of its colour within
+  // one pixel of it, weighted by saturation; false when its box is too large.
+  // `touching`: a pixel of another palette colour lies within 2 px.
+  bool RefineCentre(const cv::Mat& bgr, const void* runs, int root, Eigen::Vector2d* centre, bool* touching) const;
+  // Applies RefineCentre to `d` and lowers its confidence when touching.
+  void Refine(const cv::Mat& bgr, const void* runs, int root, BeadDetection* d) const;
   // Centroid weight of a pixel of the given max and chroma.
   float PixelWeight(int max, int chroma) const;
   std::array<int8_t, kHueBins + kHueBins / 3 + 1> colour_of_hue_{};  // hue bins -kHueBins / 6 .. 7 kHueBins / 6

@@ -211,6 +211,55 @@ TEST(BeadDetector, KeepsAMotionBlurredBeadWhole) {
   EXPECT_LT((found[0].centre_px - 0.5 * (from + to)).norm(), 0.2);
 }
 
+TEST(BeadDetector, CentroidKeepsTheShadedSideOfABead) {
+  // The outer pixel of the lower half is in shadow: chroma below the
+  // threshold, saturation as high as in the light. The threshold alone cuts
+  // it off and moves the centroid up by 0.51 px (0.15 px with the ring).
+  const Eigen::Vector2d centre(40.4, 30.3);
+  const double radius = 4.0;
+  cv::Mat image = DrawDiscs({{centre, centre}}, radius, kBlue);
+  for (int y = 0; y < image.rows; ++y) {
+    for (int x = 0; x < image.cols; ++x) {
+      const Eigen::Vector2d d = Eigen::Vector2d(x, y) - centre;
+      if (d.y() <= 0 || d.norm() < radius - 1.0 || d.norm() > radius) continue;
+      cv::Vec3b& px = image.at<cv::Vec3b>(y, x);
+      px = cv::Vec3b(static_cast<uint8_t>(kBlue[0] * 0.3), static_cast<uint8_t>(kBlue[1] * 0.3),
+                     static_cast<uint8_t>(kBlue[2] * 0.3));
+    }
+  }
+  const std::vector<BeadDetection> found = BlueDetector().Detect(image);
+  ASSERT_EQ(found.size(), 1u);
+  EXPECT_LT((found[0].centre_px - centre).norm(), 0.2);
+}
+
+TEST(BeadDetector, LowersTheConfidenceOfTouchingAndElongatedBlobs) {
+  // A blue bead alone, a blue bead touching a green one, and a blue bead
+  // half hidden (a half disc).
+  const Eigen::Vector2d alone(20.0, 30.0), touching(50.0, 30.0), beside(57.5, 30.0), half(80.0, 30.0);
+  cv::Mat image = DrawDiscs({{alone, alone}, {touching, touching}, {half, half}}, 4.0, kBlue, cv::Size(110, 64));
+  const cv::Mat green = DrawDiscs({{beside, beside}}, 4.0, cv::Vec3b(40, 200, 60), cv::Size(110, 64));
+  for (int y = 0; y < image.rows; ++y) {
+    for (int x = 0; x < image.cols; ++x) {
+      if (x >= 54 && x <= 62) image.at<cv::Vec3b>(y, x) = green.at<cv::Vec3b>(y, x);
+      if (x > 80 && std::abs(y - 30) <= 6) image.at<cv::Vec3b>(y, x) = cv::Vec3b(120, 130, 140);
+    }
+  }
+  const std::vector<BeadDetection> found = BlueDetector().Detect(image);
+  const auto near = [&](const Eigen::Vector2d& p) {
+    for (const BeadDetection& d : found) {
+      if ((d.centre_px - p).norm() < 2.5 && d.colour == 0) return d;
+    }
+    return BeadDetection();
+  };
+  const BeadDetection a = near(alone), t = near(touching), h = near(half);
+  ASSERT_GE(a.colour, 0);
+  ASSERT_GE(t.colour, 0);
+  ASSERT_GE(h.colour, 0);
+  EXPECT_GT(a.confidence, 0.8);
+  EXPECT_LT(t.confidence, 0.75);
+  EXPECT_LT(h.confidence, 0.5);
+}
+
 TEST(BeadDetector, RejectsBlobsCutByTheImageBorder) {
   const Eigen::Vector2d cut(1.0, 30.0), whole(50.0, 30.0);
   const cv::Mat image = DrawDiscs({{cut, cut}, {whole, whole}}, 4.0, kBlue);
