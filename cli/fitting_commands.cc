@@ -69,15 +69,34 @@ std::optional<Rigid3d> PoseAt(const Trajectory& t, int64_t f) {
                  Eigen::Vector3d(t.value(f, 4), t.value(f, 5), t.value(f, 6)));
 }
 
-// The complete frame nearest the mean shape: the neutral frame of the fit.
+// The neutral frame of the fit: among the frames with the most beads, the
+// one nearest the mean shape of those beads over the frames where they are.
 int64_t NeutralFrame(const MarkerSet& in_head) {
-  std::vector<int64_t> frames;
-  const Eigen::MatrixXd data = CompleteFrames(in_head, &frames);
-  if (frames.empty()) throw Error("fit: no frame has every bead; expected at least one (run `facework fill`)");
-  const Eigen::RowVectorXd mean = data.colwise().mean();
-  Eigen::Index best = 0;
-  (data.rowwise() - mean).rowwise().squaredNorm().minCoeff(&best);
-  return frames[static_cast<size_t>(best)];
+  int most = 0;
+  std::vector<int> count(static_cast<size_t>(in_head.num_frames()), 0);
+  for (int64_t f = 0; f < in_head.num_frames(); ++f) {
+    for (int m = 0; m < in_head.num_markers(); ++m) count[static_cast<size_t>(f)] += in_head.IsValid(f, m);
+    most = std::max(most, count[static_cast<size_t>(f)]);
+  }
+  if (most < 4) throw Error("fit: no frame has 4 beads in the head frame; expected the output of `facework fill`");
+  std::vector<Eigen::Vector3d> mean(static_cast<size_t>(in_head.num_markers()), Eigen::Vector3d::Zero());
+  std::vector<int> seen(mean.size(), 0);
+  for (int64_t f = 0; f < in_head.num_frames(); ++f) {
+    for (int m = 0; m < in_head.num_markers(); ++m) {
+      if (in_head.IsValid(f, m)) mean[static_cast<size_t>(m)] += in_head.Position(f, m), ++seen[static_cast<size_t>(m)];
+    }
+  }
+  int64_t best = -1;
+  double best_d = INFINITY;
+  for (int64_t f = 0; f < in_head.num_frames(); ++f) {
+    if (count[static_cast<size_t>(f)] < most) continue;
+    double d = 0;
+    for (int m = 0; m < in_head.num_markers(); ++m) {
+      if (in_head.IsValid(f, m)) d += (in_head.Position(f, m) - mean[static_cast<size_t>(m)] / seen[static_cast<size_t>(m)]).squaredNorm();
+    }
+    if (d < best_d) best_d = d, best = f;
+  }
+  return best;
 }
 
 }  // namespace
@@ -101,7 +120,9 @@ void RunFit(const CommonOptions& options, const FitFlags& flags) {
   // The generic mesh, fitted in the gluing chart's axes, stored in the head frame.
   const int64_t neutral = NeutralFrame(in_head);
   std::vector<Eigen::Vector3d> beads;
-  for (int m = 0; m < in_head.num_markers(); ++m) beads.push_back(in_head.Position(neutral, m));
+  for (int m = 0; m < in_head.num_markers(); ++m) {
+    beads.push_back(in_head.IsValid(neutral, m) ? in_head.Position(neutral, m) : Eigen::Vector3d::Constant(NAN));
+  }
   const std::optional<Rigid3d> chart = ChartFromBeads(beads, nominal);
   if (!chart) {
     throw Error(StrCat(options.session, "/session.json: fewer than 3 beads with \"nominal_m\"; expected the gluing "

@@ -23,7 +23,7 @@ class FittingCli : public testing::Test {
     dir_ = new fs::path(fs::temp_directory_path() / ("facework_fitting_cli_" + std::to_string(::getpid())));
     fs::remove_all(*dir_);
     const RunResult synth =
-        RunFacework("synth session " + dir_->string() + " --utterances 1 --cameras 3 --board-poses 14 --quiet");
+        RunFacework("synth session " + dir_->string() + " --utterances 1 --board-poses 14 --quiet");
     ASSERT_EQ(synth.status, 0) << synth.out;
   }
   static void TearDownTestSuite() {
