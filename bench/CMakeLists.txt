@@ -8,3 +8,4 @@ facework_add_program(bench_model_tracking_eval SOURCES model_tracking_eval.cc DE
 facework_add_program(bench_mlpg SOURCES mlpg_bench.cc DEPS facework::hmm)
 facework_add_program(bench_mesh_fit_eval SOURCES mesh_fit_eval.cc DEPS facework::samples)
 facework_add_program(bench_hmm_training_eval SOURCES hmm_training_eval.cc DEPS facework::hmm)
+facework_add_program(bench_hmm_synthesis_eval SOURCES hmm_synthesis_eval.cc DEPS facework::hmm)

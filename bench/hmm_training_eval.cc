@@ -23,6 +23,16 @@
 // --min-triphone-count times in training and labels the rarer ones with their
 // phone (a crude stand-in for the state tying of part 4). --out writes the
 // final cmp/dur MMFs there.
+//
+// Tied CD models (part 4): the statistics of one embedded pass of the
+// untied triphones grow a decision tree per state position
+// (hmm/decision_tree.h) with questions from the phone set's classes
+// (--phone-set, default samples/data/french_speaker.json, relative to the
+// working directory), MDL stopping with --mdl-factor (default 1) and
+// --min-leaf-occupancy frames per leaf (default 10); the tied set is then
+// re-estimated embedded --cd-iterations times, and the test set's unseen
+// triphones get their models from the trees. The trees are written to
+// <out>/trees.inf and read back.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -38,10 +48,14 @@
 #include "core/json_reader.h"
 #include "core/strings.h"
 #include "core/trajectory_io.h"
+#include "hmm/decision_tree.h"
+#include "hmm/decision_tree_io.h"
 #include "hmm/delta_windows.h"
 #include "hmm/hmm_training.h"
 #include "hmm/htk_mmf_io.h"
+#include "hmm/phone_questions.h"
 #include "hmm/training_data.h"
+#include "segmentation/phone_classes.h"
 #include "segmentation/tier_io.h"
 
 namespace facework {
@@ -58,6 +72,9 @@ struct Args {
   int iterations = 5;
   int cd_iterations = 3;
   int min_triphone_count = 5;
+  fs::path phone_set = "samples/data/french_speaker.json";
+  double mdl_factor = 1.0;
+  double min_leaf_occupancy = 10.0;
   fs::path out;
 };
 
@@ -88,6 +105,12 @@ Args ParseArgs(int argc, char** argv) {
       args.cd_iterations = std::stoi(next());
     } else if (a == "--min-triphone-count") {
       args.min_triphone_count = std::stoi(next());
+    } else if (a == "--phone-set") {
+      args.phone_set = next();
+    } else if (a == "--mdl-factor") {
+      args.mdl_factor = std::stod(next());
+    } else if (a == "--min-leaf-occupancy") {
+      args.min_leaf_occupancy = std::stod(next());
     } else if (a == "--out") {
       args.out = next();
     } else {
@@ -222,6 +245,49 @@ int Run(int argc, char** argv) {
   PrintWarnings(s);
   timings.emplace_back(StrCat("CD >= ", args.min_triphone_count, " embedded (HERest)"), s.seconds);
 
+  // Tied CD models: statistics of the untied triphones, one tree per state
+  // position, HERest of the tied set.
+  const std::vector<PhoneQuestion> questions = MakePhoneQuestions(ReadPhoneClasses(args.phone_set));
+  HmmStatistics cd_stats;
+  const double stats_s = SecondsOf([&] { cd_stats = AccumulateEmbedded(train_cd, options, cd); });
+  timings.emplace_back("CD tied: statistics (1 embedded E-step)", stats_s);
+  StateTyingOptions tying;
+  tying.mdl_factor = args.mdl_factor;
+  tying.min_leaf_occupancy = args.min_leaf_occupancy;
+  tying.variance_floor_fraction = options.variance_floor_fraction;
+  tying.num_threads = args.threads;
+  HmmModelSet tied = cd;
+  StateTyingSummary tying_summary;
+  const StateTyingTrees trees = TieTriphoneStates(cd_stats, questions, tying, &tied, &tying_summary);
+  timings.emplace_back("CD tied: tree clustering (HHEd TB, MDL)", tying_summary.seconds);
+  std::printf(
+      "\nCD tied models: %zu questions (%s), MDL factor %.2f, min leaf occupancy %.0f frames: %d tied states in "
+      "%.2f s\n",
+      questions.size(), args.phone_set.string().c_str(), tying.mdl_factor, tying.min_leaf_occupancy,
+      tying_summary.num_tied_states, tying_summary.seconds);
+  std::printf("  %-6s %9s %7s %10s %10s %14s %14s %14s\n", "state", "contexts", "leaves", "occupancy", "MDL T",
+              "LL untied", "LL tied", "LL root");
+  for (size_t j = 0; j < tying_summary.trees.size(); ++j) {
+    const StateTyingSummary::Tree& t = tying_summary.trees[j];
+    std::printf("  %-6zu %9d %7d %10.0f %10.1f %14.0f %14.0f %14.0f\n", j + 2, t.num_contexts, t.num_leaves,
+                t.occupancy, t.mdl_threshold, t.log_likelihood_untied, t.log_likelihood_tied, t.log_likelihood_root);
+  }
+  {
+    HmmModelSet tied_two = cd;
+    StateTyingOptions two_threads = tying;
+    two_threads.num_threads = 2;
+    tying.num_threads = 1;
+    HmmModelSet tied_one = cd;
+    const bool same = TieTriphoneStates(cd_stats, questions, tying, &tied_one) ==
+                          TieTriphoneStates(cd_stats, questions, two_threads, &tied_two) &&
+                      tied_one == tied_two;
+    std::printf("  trees and tied set on 1 and 2 threads identical: %s\n", same ? "yes" : "NO");
+    if (!same) return 1;
+  }
+  s = ReestimateEmbedded(train_cd, options, &tied);
+  PrintWarnings(s);
+  timings.emplace_back("CD tied: embedded (HERest)", s.seconds);
+
   // Determinism on the real data: one CD iteration on 1 and on 2 threads.
   HmmTrainingOptions one = options;
   one.on_iteration = nullptr;
@@ -251,14 +317,29 @@ int Run(int argc, char** argv) {
   });
   std::printf("MMF write + read of CI and CD sets (%s): %.2f s, exact round trip: %s\n", out.string().c_str(), io_s,
               round_trip ? "yes" : "NO");
+  WriteHtkMmf(tied, out / "cd_tied_cmp.mmf");
+  WriteHtkDurationMmf(tied, out / "cd_tied_dur.mmf");
+  HmmModelSet tied_read = ReadHtkMmf(out / "cd_tied_cmp.mmf");
+  ReadHtkDurationMmf(out / "cd_tied_dur.mmf", &tied_read);
+  const bool tied_round_trip = tied_read == tied;
+  WriteStateTyingTrees(trees, out / "trees.inf");
+  const bool trees_round_trip = ReadStateTyingTrees(out / "trees.inf") == trees;
+  std::printf("tied CD MMFs (%zu ~s macros) and trees.inf read back exactly: %s, %s\n",
+              tied.states.size() - ci.states.size(), tied_round_trip ? "yes" : "NO", trees_round_trip ? "yes" : "NO");
+  round_trip = round_trip && tied_round_trip && trees_round_trip;
 
   // Scores.
   std::vector<TrainingUtterance> test_cd = WithTriphoneLabels(corpus.test);
   int64_t test_segments = 0;
   for (const TrainingUtterance& u : test_cd) test_segments += static_cast<int64_t>(u.segments.size());
+  const std::vector<TrainingUtterance> test_tied = test_cd;
+  HmmModelSet tied_test = tied;
+  const int tree_added = AddTriphoneModels(trees, DistinctLabels(test_tied), &tied_test);
   const int64_t backed_off = BackOffUnknownLabels(cd, &test_cd);
-  std::printf("\ntest set: %lld segments, %lld triphones unseen in training backed off to their phone\n",
-              static_cast<long long>(test_segments), static_cast<long long>(backed_off));
+  std::printf(
+      "\ntest set: %lld segments, %lld triphones unseen in training backed off to their phone (untied CD); %d unseen "
+      "distinct triphones given models by the trees (tied CD)\n",
+      static_cast<long long>(test_segments), static_cast<long long>(backed_off), tree_added);
   std::printf("\n%-34s %14s %14s\n", "average log-likelihood per frame", "free bounds", "labels (W=0)");
   HmmTrainingOptions free_options = options;
   free_options.window_frames = -1;
@@ -275,8 +356,10 @@ int Run(int argc, char** argv) {
   const std::string frequent_train = StrCat("CD >= ", args.min_triphone_count, ", train");
   const std::string frequent_test = StrCat("CD >= ", args.min_triphone_count, ", test");
   for (const Row& row : {Row{"CI, train", &ci, &train_ci}, Row{"CD, train", &cd, &train_cd},
-                         Row{frequent_train.c_str(), &frequent, &train_frequent}, Row{"CI, test", &ci, &corpus.test},
-                         Row{"CD, test", &cd, &test_cd}, Row{frequent_test.c_str(), &frequent, &test_frequent}}) {
+                         Row{frequent_train.c_str(), &frequent, &train_frequent}, Row{"CD tied, train", &tied, &train_cd},
+                         Row{"CI, test", &ci, &corpus.test}, Row{"CD, test", &cd, &test_cd},
+                         Row{frequent_test.c_str(), &frequent, &test_frequent},
+                         Row{"CD tied, test", &tied_test, &test_tied}}) {
     ScoreSummary f, p;
     score_s += SecondsOf([&] {
       f = ScoreUtterances(*row.set, *row.data, free_options);
@@ -286,7 +369,7 @@ int Run(int argc, char** argv) {
                 p.log_likelihood_per_frame, static_cast<long long>(f.num_frames),
                 static_cast<long long>(f.num_utterances));
   }
-  timings.emplace_back("scoring (12 forward passes)", score_s);
+  timings.emplace_back("scoring (16 forward passes)", score_s);
 
   std::printf("\n%-44s %8s\n", "stage", "time [s]");
   double total = load_s;

@@ -70,6 +70,7 @@ int main(int argc, char** argv) {
     if (a == "--stiffness") options.stiffness = std::stod(argv[++i]);
     if (a == "--huber-mm") options.huber_m = 1e-3 * std::stod(argv[++i]);
     if (a == "--rounds") options.attachment_rounds = std::stoi(argv[++i]);
+    if (a == "--subdivisions") options.subdivisions = std::stoi(argv[++i]);
   }
   if (session_dir.empty()) {
     std::fprintf(stderr, "usage: bench_mesh_fit_eval --session DIR [--mesh FILE ...] (after `facework run DIR`)\n");
@@ -158,8 +159,10 @@ int main(int argc, char** argv) {
         std::printf("    %-34s %9.3f %9.3f   (frame %lld)\n", ("viseme: " + name).c_str(), 1000 * s.rms, 1000 * s.max,
                     static_cast<long long>(f));
       }
-      std::printf("    smoothness: max |d_v - mean of neighbours| %.3f mm, max offset %.2f mm, mean edge %.2f mm\n",
-                  1000 * fit.max_laplacian_m, 1000 * fit.max_offset_m, 1000 * edge);
+      const double ratio = fit.max_laplacian_m / edge;
+      std::printf("    smoothness: max |d_v - mean of neighbours| %.3f mm = %.2f mean edges (%.2f mm; bound 0.5: %s), "
+                  "max offset %.2f mm\n",
+                  1000 * fit.max_laplacian_m, ratio, 1000 * edge, ratio <= 0.5 ? "pass" : "FAIL", 1000 * fit.max_offset_m);
     }
   } catch (const Error& e) {
     std::fprintf(stderr, "bench_mesh_fit_eval: %s\n", e.what());

@@ -109,6 +109,30 @@ void TriangleMesh::Check(const std::string& name) const {
   }
 }
 
+TriangleMesh SubdivideMidpoint(const TriangleMesh& mesh) {
+  TriangleMesh out = mesh;
+  out.triangles.clear();
+  std::map<std::pair<int, int>, int> midpoint;
+  const auto mid = [&](int a, int b) {
+    const std::pair<int, int> key(std::min(a, b), std::max(a, b));
+    const auto it = midpoint.find(key);
+    if (it != midpoint.end()) return it->second;
+    const int index = static_cast<int>(out.vertices.size());
+    out.vertices.push_back(0.5 * (mesh.vertices[static_cast<size_t>(a)] + mesh.vertices[static_cast<size_t>(b)]));
+    if (!mesh.uvs.empty()) out.uvs.push_back(0.5 * (mesh.uvs[static_cast<size_t>(a)] + mesh.uvs[static_cast<size_t>(b)]));
+    midpoint.emplace(key, index);
+    return index;
+  };
+  for (const auto& t : mesh.triangles) {
+    const int ab = mid(t[0], t[1]), bc = mid(t[1], t[2]), ca = mid(t[2], t[0]);
+    out.triangles.push_back({t[0], ab, ca});
+    out.triangles.push_back({ab, t[1], bc});
+    out.triangles.push_back({ca, bc, t[2]});
+    out.triangles.push_back({ab, bc, ca});
+  }
+  return out;
+}
+
 TriangleMesh ReadObj(const std::filesystem::path& path) {
   return ParseObj(ReadFile(path), path.string());
 }

@@ -38,6 +38,12 @@ struct TriangleMesh {
   void Check(const std::string& name_for_errors) const;
 };
 
+// Midpoint subdivision: each triangle split into four at its edge midpoints
+// (shared edges share their new vertex), UVs interpolated. The surface is
+// unchanged (a refinement, not a smoothing); vertex i of the input stays
+// vertex i.
+TriangleMesh SubdivideMidpoint(const TriangleMesh& mesh);
+
 // Reads a Wavefront OBJ: "v x y z", "vt u v", "f a b c" with a/b, a/b/c and
 // a//c forms and negative (relative) indices. Polygons are fan-triangulated.
 // When a vertex is used with texture coordinates, its first one is kept.

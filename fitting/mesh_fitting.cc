@@ -161,6 +161,7 @@ void MeshFitOptions::Check() const {
     throw Error("mesh fitting: bead_radius_m must be >= 0, max_attachment_m and huber_m > 0");
   }
   if (!(smoothness >= 0) || !(stiffness > 0)) throw Error("mesh fitting: smoothness must be >= 0, stiffness > 0");
+  if (subdivisions < 0 || subdivisions > 3) throw Error("mesh fitting: subdivisions must be in 0..3");
   if (icp_iterations < 1 || attachment_rounds < 1) {
     throw Error("mesh fitting: icp_iterations and attachment_rounds must be >= 1");
   }
@@ -229,6 +230,7 @@ MeshFit FitMeshToBeads(const TriangleMesh& generic, const std::vector<Eigen::Vec
   fit.rotation = best.q.normalized().toRotationMatrix();
   fit.translation = best.t;
   fit.mesh = generic;
+  for (int i = 0; i < options.subdivisions; ++i) fit.mesh = SubdivideMidpoint(fit.mesh);
   for (Eigen::Vector3d& v : fit.mesh.vertices) v = fit.scale * fit.rotation * v + fit.translation;
 
   // 2. Attachments, and the similarity-only residuals (the baseline).

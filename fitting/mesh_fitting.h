@@ -40,9 +40,13 @@ struct MeshFitOptions {
   //   + stiffness sum_v |d_v|^2 / sigma_bead^2,
   // i.e. a smooth (membrane on the offsets, so the generic mesh's detail is
   // kept) deformation that dies away from the beads.
-  double smoothness = 0.25;
+  double smoothness = 0.5;
   double stiffness = 0.001;
   int attachment_rounds = 5;  // re-attach the beads to the deformed surface
+  // Midpoint subdivisions of the generic mesh before the deformation (each
+  // multiplies the triangles by 4): more freedom near each bead at the same
+  // smoothness. The fitted mesh is the subdivided one.
+  int subdivisions = 1;
   void Check() const;
 };
 

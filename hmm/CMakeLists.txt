@@ -2,6 +2,9 @@
 # the model set and its training.
 facework_add_library(hmm
   SOURCES
+    alignment.cc
+    decision_tree.cc
+    decision_tree_io.cc
     delta_windows.cc
     forward_backward.cc
     hmm_model.cc
@@ -10,6 +13,8 @@ facework_add_library(hmm
     htk_mmf_io.cc
     htk_param_io.cc
     mlpg.cc
+    phone_questions.cc
+    synthesis.cc
     training_data.cc
   PUBLIC_DEPS
     facework::core

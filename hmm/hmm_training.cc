@@ -440,6 +440,41 @@ TrainingSummary ReestimateEmbedded(const std::vector<TrainingUtterance>& utteran
   return summary;
 }
 
+HmmStatistics AccumulateEmbedded(const std::vector<TrainingUtterance>& utterances, const HmmTrainingOptions& options,
+                                 const HmmModelSet& set, std::vector<std::string>* warnings) {
+  options.Check();
+  set.Check();
+  CheckUtterances(utterances, set.vector_size);
+  const std::vector<std::vector<int>> models = ModelIndices(set, utterances);
+  SkipLog skips(utterances.size());
+  for (size_t u = 0; u < utterances.size(); ++u) skips.Note(u, TooShort(set, utterances[u], models[u]));
+  FailIfAlone(utterances, skips);
+  const HmmEvaluator evaluator(set);
+  const int window = options.window_frames;
+  HmmStatistics total = Accumulate(utterances.size(), options, "embedded statistics", [&](size_t u,
+                                                                                          HmmStatistics* stats) {
+    if (!skips.message(u).empty()) return;
+    const TrainingUtterance& utt = utterances[u];
+    HmmStatistics local;
+    const double log_p = evaluator.ForwardBackward(utt.features, utt.valid, 0, utt.num_frames(),
+                                                   UtteranceOccurrences(utt, models[u], window), &local);
+    if (!std::isfinite(log_p)) {
+      const std::string message = StrCat("utterance ", Quote(utt.id), ": no state path keeps every model within ",
+                                         window, " frames of its labels");
+      if (utterances.size() == 1) throw Error(message);
+      skips.Note(u, message + ", skipped");
+      return;
+    }
+    local.num_utterances = 1;
+    *stats = std::move(local);
+  });
+  if (total.num_utterances == 0) {
+    throw Error("HMM statistics: no utterance could be used: every one is shorter than its states or has no state path");
+  }
+  if (warnings != nullptr) skips.AppendTo(warnings);
+  return total;
+}
+
 ScoreSummary ScoreUtterances(const HmmModelSet& set, const std::vector<TrainingUtterance>& utterances,
                              const HmmTrainingOptions& options) {
   set.Check();

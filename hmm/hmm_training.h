@@ -8,6 +8,7 @@
 
 #include "core/job.h"
 #include "hmm/hmm_model.h"
+#include "hmm/hmm_statistics.h"
 #include "hmm/training_data.h"
 
 namespace facework {
@@ -159,6 +160,17 @@ TrainingSummary ReestimateInSegments(const std::vector<TrainingUtterance>& utter
 // HERest, optionally windowed (see above). Throws as ReestimateInSegments.
 TrainingSummary ReestimateEmbedded(const std::vector<TrainingUtterance>& utterances, const HmmTrainingOptions& options,
                                    HmmModelSet* set);
+
+// The E-step of one embedded (HERest) iteration without the M-step: the
+// sufficient statistics of every pooled state, matrix and model of set over
+// the utterances (free boundaries or within options.window_frames), as
+// ReestimateEmbedded() gathers them before updating, summed in utterance
+// order so that they are bit-identical for any options.num_threads. Used to
+// grow the state-tying trees (decision_tree.h) from the untied
+// triphones. Skipped utterances (too short, no path) are appended to
+// *warnings when it is not null. Throws as ReestimateEmbedded().
+HmmStatistics AccumulateEmbedded(const std::vector<TrainingUtterance>& utterances, const HmmTrainingOptions& options,
+                                 const HmmModelSet& set, std::vector<std::string>* warnings = nullptr);
 
 // The log-likelihood of utterances under set: each utterance's composite of
 // its labels' models, boundaries free or within options.window_frames, by

@@ -48,6 +48,27 @@ TEST(MeshFittingTest, ClosestSurfacePoint) {
   EXPECT_TRUE(p.point.isApprox(Eigen::Vector3d(0.5, 0.5, 0)));
 }
 
+TEST(MeshFittingTest, MidpointSubdivisionKeepsTheSurface) {
+  const TriangleMesh m = Patch(3);
+  const TriangleMesh s = SubdivideMidpoint(m);
+  EXPECT_EQ(s.num_triangles(), 4 * m.num_triangles());
+  // V + E new vertices: a 3 x 3 grid has 16 vertices and 33 edges.
+  EXPECT_EQ(s.num_vertices(), 16 + 33);
+  for (int i = 0; i < m.num_vertices(); ++i) EXPECT_EQ(s.vertices[i], m.vertices[i]);
+  // Same area, same boundary length.
+  const auto area = [](const TriangleMesh& x) {
+    double a = 0;
+    for (const auto& t : x.triangles) {
+      a += 0.5 * (x.vertices[t[1]] - x.vertices[t[0]]).cross(x.vertices[t[2]] - x.vertices[t[0]]).norm();
+    }
+    return a;
+  };
+  EXPECT_NEAR(area(s), area(m), 1e-12);
+  EXPECT_EQ(s.BoundaryLoops().size(), 1u);
+  // Every new vertex lies on the surface it came from.
+  for (int i = m.num_vertices(); i < s.num_vertices(); ++i) EXPECT_LT(ClosestSurfacePoint(m, s.vertices[i]).distance, 1e-12);
+}
+
 TEST(MeshFittingTest, SimilarityAndDeformationReachTheBeads) {
   const TriangleMesh generic = Patch(16);
   // The speaker: the generic patch scaled to metres, moved, with a smooth

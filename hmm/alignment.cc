@@ -1,0 +1,391 @@
+#include "hmm/alignment.h"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <limits>
+#include <set>
+#include <utility>
+
+#include "core/error.h"
+#include "core/parallel.h"
+#include "core/strings.h"
+
+namespace facework {
+namespace {
+
+constexpr double kLogZero = -std::numeric_limits<double>::infinity();
+
+double SafeLog(double p) { return p > 0 ? std::log(p) : kLogZero; }
+
+// The arcs of one model's (N+2) x (N+2) matrix with a_ij > 0, in logarithms.
+struct ModelArcs {
+  std::vector<std::pair<int, double>> entries;              // (emitting state, log a_0j)
+  std::vector<std::vector<std::pair<int, double>>> within;  // per state: (to, log a_ij), self loop included
+  std::vector<double> exit;                                 // per state: log a_i,N+1
+};
+
+ModelArcs ArcsOf(const HmmModelSet& set, int model_index) {
+  const HmmModelSet::Model& model = set.models[static_cast<size_t>(model_index)];
+  const Eigen::MatrixXd& a = set.transitions[static_cast<size_t>(model.transition_id)];
+  const int n = model.num_states();
+  ModelArcs arcs;
+  arcs.within.resize(static_cast<size_t>(n));
+  arcs.exit.assign(static_cast<size_t>(n), kLogZero);
+  for (int j = 0; j < n; ++j) {
+    if (a(0, j + 1) > 0) arcs.entries.emplace_back(j, std::log(a(0, j + 1)));
+  }
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) {
+      if (a(i + 1, j + 1) > 0) arcs.within[static_cast<size_t>(i)].emplace_back(j, std::log(a(i + 1, j + 1)));
+    }
+    arcs.exit[static_cast<size_t>(i)] = SafeLog(a(i + 1, n + 1));
+  }
+  return arcs;
+}
+
+// Model indices of the utterance's labels; throws listing the unknown ones.
+std::vector<int> ModelIndices(const HmmModelSet& set, const TrainingUtterance& utterance) {
+  std::vector<int> indices;
+  std::vector<std::string> unknown;
+  for (const LabelledSegment& s : utterance.segments) {
+    const int index = set.FindIndex(s.label);
+    if (index < 0 && std::find(unknown.begin(), unknown.end(), s.label) == unknown.end()) unknown.push_back(s.label);
+    indices.push_back(index);
+  }
+  if (!unknown.empty()) {
+    std::string list;
+    for (const std::string& u : unknown) list += (list.empty() ? "" : ", ") + Quote(u);
+    throw Error(StrCat("utterance ", Quote(utterance.id), ": no model for the labels ", list));
+  }
+  return indices;
+}
+
+// Frames a segment of model m needs at least under the options.
+int64_t MinimumFrames(const HmmModelSet& set, int model_index, const AlignmentOptions& options) {
+  return std::max<int64_t>(static_cast<int64_t>(MinimumStatesOnPath(set, model_index)) * options.min_state_frames,
+                           options.min_segment_frames);
+}
+
+std::string MinimaText(const AlignmentOptions& options) {
+  return StrCat("at least ", options.min_state_frames, " frame(s) per state and ", options.min_segment_frames,
+                " per segment");
+}
+
+// The Viterbi on the expanded lattice described in alignment.h. Occurrence
+// k may only be occupied at frames [ranges[k].first, ranges[k].second).
+std::optional<Alignment> BestPath(const HmmEvaluator& evaluator, const TrainingUtterance& utterance,
+                                  const std::vector<int>& models,
+                                  const std::vector<std::pair<int64_t, int64_t>>& ranges,
+                                  const AlignmentOptions& options) {
+  const HmmModelSet& set = evaluator.set();
+  const int64_t num_frames = utterance.num_frames();
+  const int num_occurrences = static_cast<int>(models.size());
+  const int ms = options.min_state_frames;
+  const int mg = options.min_segment_frames;
+  // Node (k, j, a, b) -> base[k] + (j ms + a) mg + b.
+  std::vector<int> base(static_cast<size_t>(num_occurrences) + 1, 0);
+  std::vector<ModelArcs> arcs;
+  std::vector<const HmmModelSet::Model*> model_of;
+  for (int k = 0; k < num_occurrences; ++k) {
+    model_of.push_back(&set.models[static_cast<size_t>(models[static_cast<size_t>(k)])]);
+    arcs.push_back(ArcsOf(set, models[static_cast<size_t>(k)]));
+    base[static_cast<size_t>(k) + 1] = base[static_cast<size_t>(k)] + model_of.back()->num_states() * ms * mg;
+  }
+  const int num_nodes = base.back();
+  auto node = [&](int k, int j, int a, int b) { return base[static_cast<size_t>(k)] + (j * ms + a) * mg + b; };
+  auto allowed = [&](int k, int64_t t) {
+    return t >= ranges[static_cast<size_t>(k)].first && t < ranges[static_cast<size_t>(k)].second;
+  };
+
+  std::vector<double> previous(static_cast<size_t>(num_nodes), kLogZero);
+  std::vector<double> current(static_cast<size_t>(num_nodes), kLogZero);
+  std::vector<int> back(static_cast<size_t>(num_frames * num_nodes), -1);
+  auto relax = [&](int64_t t, int to, double score, int from) {
+    double& slot = current[static_cast<size_t>(to)];
+    if (score > slot) {
+      slot = score;
+      back[static_cast<size_t>(t * num_nodes + to)] = from;
+    }
+  };
+  for (int64_t t = 0; t < num_frames; ++t) {
+    std::fill(current.begin(), current.end(), kLogZero);
+    if (t == 0) {
+      if (allowed(0, 0)) {
+        for (const auto& [to, log_p] : arcs[0].entries) relax(0, node(0, to, 0, 0), log_p, -1);
+      }
+    } else {
+      for (int k = 0; k < num_occurrences; ++k) {
+        if (!allowed(k, t - 1)) continue;
+        const int n = model_of[static_cast<size_t>(k)]->num_states();
+        const bool stay = allowed(k, t);
+        const bool enter_next = k + 1 < num_occurrences && allowed(k + 1, t);
+        for (int j = 0; j < n; ++j) {
+          for (int a = 0; a < ms; ++a) {
+            for (int b = 0; b < mg; ++b) {
+              const int from = node(k, j, a, b);
+              const double score = previous[static_cast<size_t>(from)];
+              if (score == kLogZero) continue;
+              const int b_next = std::min(b + 1, mg - 1);
+              if (stay) {
+                for (const auto& [to, log_p] : arcs[static_cast<size_t>(k)].within[static_cast<size_t>(j)]) {
+                  if (to == j) {
+                    relax(t, node(k, j, std::min(a + 1, ms - 1), b_next), score + log_p, from);
+                  } else if (a == ms - 1) {
+                    relax(t, node(k, to, 0, b_next), score + log_p, from);
+                  }
+                }
+              }
+              const double exit = arcs[static_cast<size_t>(k)].exit[static_cast<size_t>(j)];
+              if (enter_next && a == ms - 1 && b == mg - 1 && exit != kLogZero) {
+                for (const auto& [to, log_p] : arcs[static_cast<size_t>(k) + 1].entries) {
+                  relax(t, node(k + 1, to, 0, 0), score + exit + log_p, from);
+                }
+              }
+            }
+          }
+        }
+      }
+    }
+    // Observation log-densities, once per state of each occupiable model.
+    const bool valid = utterance.valid[static_cast<size_t>(t)] != 0;
+    for (int k = 0; k < num_occurrences; ++k) {
+      if (!allowed(k, t)) continue;
+      const HmmModelSet::Model& model = *model_of[static_cast<size_t>(k)];
+      for (int j = 0; j < model.num_states(); ++j) {
+        double log_b = 0;
+        bool computed = false;
+        for (int a = 0; a < ms; ++a) {
+          for (int b = 0; b < mg; ++b) {
+            double& slot = current[static_cast<size_t>(node(k, j, a, b))];
+            if (slot == kLogZero) continue;
+            if (valid && !computed) {
+              log_b = evaluator.LogDensity(model.state_ids[static_cast<size_t>(j)],
+                                           utterance.features.row(t).transpose());
+              computed = true;
+            }
+            slot += log_b;
+          }
+        }
+      }
+    }
+    std::swap(previous, current);
+  }
+
+  // Leave the last model through its exit after the last frame.
+  const int last = num_occurrences - 1;
+  double best = kLogZero;
+  int best_node = -1;
+  for (int j = 0; j < model_of[static_cast<size_t>(last)]->num_states(); ++j) {
+    const int n = node(last, j, ms - 1, mg - 1);
+    const double score = previous[static_cast<size_t>(n)] + arcs[static_cast<size_t>(last)].exit[static_cast<size_t>(j)];
+    if (score > best) {
+      best = score;
+      best_node = n;
+    }
+  }
+  if (best_node < 0 || std::isnan(best)) return std::nullopt;
+
+  // Back-trace; node -> (occurrence, state).
+  std::vector<int> occurrence_of(static_cast<size_t>(num_nodes));
+  for (int k = 0; k < num_occurrences; ++k) {
+    for (int n = base[static_cast<size_t>(k)]; n < base[static_cast<size_t>(k) + 1]; ++n) {
+      occurrence_of[static_cast<size_t>(n)] = k;
+    }
+  }
+  std::vector<int> frame_occurrence(static_cast<size_t>(num_frames));
+  std::vector<int> frame_state(static_cast<size_t>(num_frames));
+  int n = best_node;
+  for (int64_t t = num_frames - 1; t >= 0; --t) {
+    FACEWORK_CHECK_GE(n, 0);
+    const int k = occurrence_of[static_cast<size_t>(n)];
+    frame_occurrence[static_cast<size_t>(t)] = k;
+    frame_state[static_cast<size_t>(t)] = (n - base[static_cast<size_t>(k)]) / (ms * mg);
+    n = back[static_cast<size_t>(t * num_nodes + n)];
+  }
+  FACEWORK_CHECK_EQ(n, -1);
+
+  Alignment alignment;
+  alignment.id = utterance.id;
+  alignment.log_likelihood = best;
+  for (int k = 0; k < num_occurrences; ++k) {
+    alignment.segments.push_back({utterance.segments[static_cast<size_t>(k)].label, 0, 0});
+  }
+  int64_t begin = 0;
+  for (int64_t t = 1; t <= num_frames; ++t) {
+    const bool change = t == num_frames ||
+                        frame_occurrence[static_cast<size_t>(t)] != frame_occurrence[static_cast<size_t>(t - 1)] ||
+                        frame_state[static_cast<size_t>(t)] != frame_state[static_cast<size_t>(t - 1)];
+    if (!change) continue;
+    alignment.states.push_back(
+        {frame_occurrence[static_cast<size_t>(begin)], frame_state[static_cast<size_t>(begin)], begin, t});
+    begin = t;
+  }
+  for (const AlignedState& s : alignment.states) {
+    LabelledSegment& segment = alignment.segments[static_cast<size_t>(s.segment)];
+    if (segment.num_frames() == 0) segment.begin_frame = s.begin_frame;
+    segment.end_frame = s.end_frame;
+  }
+  return alignment;
+}
+
+}  // namespace
+
+void AlignmentOptions::Check() const {
+  if (min_state_frames < 1) throw Error(StrCat("alignment options: min_state_frames must be >= 1, got ", min_state_frames));
+  if (min_segment_frames < 1) {
+    throw Error(StrCat("alignment options: min_segment_frames must be >= 1, got ", min_segment_frames));
+  }
+}
+
+int MinimumStatesOnPath(const HmmModelSet& set, int model_index) {
+  FACEWORK_CHECK(model_index >= 0 && model_index < static_cast<int>(set.models.size()));
+  const HmmModelSet::Model& model = set.models[static_cast<size_t>(model_index)];
+  const Eigen::MatrixXd& a = set.transitions[static_cast<size_t>(model.transition_id)];
+  const int n = model.num_states();
+  // Breadth-first search from the entry: depth(j) = emitting states visited
+  // up to and including j.
+  std::vector<int> depth(static_cast<size_t>(n), -1);
+  std::deque<int> queue;
+  for (int j = 0; j < n; ++j) {
+    if (a(0, j + 1) > 0) {
+      depth[static_cast<size_t>(j)] = 1;
+      queue.push_back(j);
+    }
+  }
+  while (!queue.empty()) {
+    const int i = queue.front();
+    queue.pop_front();
+    if (a(i + 1, n + 1) > 0) return depth[static_cast<size_t>(i)];  // BFS: the first exit found is the nearest
+    for (int j = 0; j < n; ++j) {
+      if (a(i + 1, j + 1) > 0 && depth[static_cast<size_t>(j)] < 0) {
+        depth[static_cast<size_t>(j)] = depth[static_cast<size_t>(i)] + 1;
+        queue.push_back(j);
+      }
+    }
+  }
+  throw Error(StrCat("model ", Quote(model.name), ": its exit cannot be reached from its entry"));
+}
+
+Alignment AlignInSegments(const HmmEvaluator& evaluator, const TrainingUtterance& utterance,
+                          const AlignmentOptions& options) {
+  options.Check();
+  utterance.Check();
+  const std::vector<int> models = ModelIndices(evaluator.set(), utterance);
+  const std::string what = StrCat("utterance ", Quote(utterance.id));
+  if (utterance.segments.empty()) throw Error(StrCat(what, ": no labels to align"));
+  std::vector<std::pair<int64_t, int64_t>> ranges;
+  for (size_t k = 0; k < models.size(); ++k) {
+    const LabelledSegment& s = utterance.segments[k];
+    const int64_t needed = MinimumFrames(evaluator.set(), models[k], options);
+    if (s.num_frames() < needed) {
+      throw Error(StrCat(what, ": segment ", k + 1, " ", Quote(s.label), " has ", s.num_frames(),
+                         " frame(s), expected at least ", needed, " for its model under ", MinimaText(options)));
+    }
+    ranges.emplace_back(s.begin_frame, s.end_frame);
+  }
+  std::optional<Alignment> alignment = BestPath(evaluator, utterance, models, ranges, options);
+  if (!alignment) throw Error(StrCat(what, ": no state path stays inside the segments"));
+  return std::move(*alignment);
+}
+
+Alignment AlignFree(const HmmEvaluator& evaluator, const TrainingUtterance& utterance,
+                    const AlignmentOptions& options) {
+  options.Check();
+  utterance.Check();
+  const std::vector<int> models = ModelIndices(evaluator.set(), utterance);
+  const std::string what = StrCat("utterance ", Quote(utterance.id));
+  if (utterance.segments.empty()) throw Error(StrCat(what, ": no labels to align"));
+  const int64_t num_frames = utterance.num_frames();
+  std::vector<int64_t> needed;
+  int64_t total = 0;
+  for (const int m : models) {
+    needed.push_back(MinimumFrames(evaluator.set(), m, options));
+    total += needed.back();
+  }
+  if (total > num_frames) {
+    throw Error(StrCat(what, ": ", num_frames, " frames are too few for its ", models.size(), " labels under ",
+                       MinimaText(options), ": expected at least ", total));
+  }
+  // Occurrence k can only be occupied after its predecessors' minima and
+  // before its successors' (pruning that changes no path).
+  std::vector<std::pair<int64_t, int64_t>> ranges;
+  int64_t before = 0;
+  for (size_t k = 0; k < models.size(); ++k) {
+    const int64_t after = total - before - needed[k];
+    ranges.emplace_back(before, num_frames - after);
+    before += needed[k];
+  }
+  std::optional<Alignment> alignment = BestPath(evaluator, utterance, models, ranges, options);
+  if (!alignment) throw Error(StrCat(what, ": no state path through its labels' models"));
+  return std::move(*alignment);
+}
+
+AlignmentBatch AlignUtterances(const HmmEvaluator& evaluator, const std::vector<TrainingUtterance>& utterances,
+                               AlignmentMode mode, const AlignmentOptions& options) {
+  options.Check();
+  // Unknown labels of the whole batch first, listed together.
+  std::vector<std::string> unknown;
+  std::set<std::string> seen;
+  for (const TrainingUtterance& u : utterances) {
+    for (const LabelledSegment& s : u.segments) {
+      if (evaluator.set().Find(s.label) == nullptr && seen.insert(s.label).second) unknown.push_back(s.label);
+    }
+  }
+  if (!unknown.empty()) {
+    std::string list;
+    for (const std::string& u : unknown) list += (list.empty() ? "" : ", ") + Quote(u);
+    throw Error(StrCat("alignment: no model for the labels ", list));
+  }
+  AlignmentBatch batch;
+  batch.alignments.resize(utterances.size());
+  std::vector<std::string> messages(utterances.size());
+  ParallelFor(0, static_cast<int64_t>(utterances.size()), options.num_threads, [&](int64_t i) {
+    const size_t u = static_cast<size_t>(i);
+    try {
+      batch.alignments[u] = mode == AlignmentMode::kFree ? AlignFree(evaluator, utterances[u], options)
+                                                         : AlignInSegments(evaluator, utterances[u], options);
+    } catch (const Error& e) {
+      messages[u] = StrCat(e.what(), "; skipped");
+    }
+  });
+  bool any = false;
+  for (size_t u = 0; u < utterances.size(); ++u) {
+    if (!messages[u].empty()) batch.warnings.push_back(messages[u]);
+    any = any || batch.alignments[u].has_value();
+  }
+  if (!any) {
+    throw Error(StrCat("alignment: none of the ", utterances.size(), " utterances could be aligned",
+                       batch.warnings.empty() ? std::string() : StrCat(" (first: ", batch.warnings.front(), ")")));
+  }
+  return batch;
+}
+
+TimeBase UtteranceTimeBase(const Trajectory& parameters, const IntervalTier& phones) {
+  const TimeBase& time_base = parameters.time_base();
+  const int64_t begin = std::clamp<int64_t>(time_base.CeilFrame(phones.start_s()), 0, parameters.num_frames());
+  return TimeBase(time_base.rate_hz(), time_base.SecondsAt(static_cast<double>(begin)));
+}
+
+TierDocument AlignmentTiers(const Alignment& alignment, const TimeBase& time_base, const std::string& segment_tier,
+                            const std::string& state_tier) {
+  if (segment_tier.empty() || state_tier.empty() || segment_tier == state_tier) {
+    throw Error(StrCat("alignment tiers: expected two different non-empty tier names, got ", Quote(segment_tier),
+                       " and ", Quote(state_tier)));
+  }
+  auto t = [&](int64_t frame) { return time_base.SecondsAt(static_cast<double>(frame)); };
+  std::vector<Interval> segments;
+  for (const LabelledSegment& s : alignment.segments) segments.push_back({t(s.begin_frame), t(s.end_frame), s.label});
+  std::vector<Interval> states;
+  for (const AlignedState& s : alignment.states) {
+    states.push_back({t(s.begin_frame), t(s.end_frame),
+                      StrCat(alignment.segments[static_cast<size_t>(s.segment)].label, "[", s.state + 2, "]")});
+  }
+  const int64_t end = alignment.segments.empty() ? 0 : alignment.segments.back().end_frame;
+  TierDocument doc(t(0), t(end));
+  doc.AddTier(IntervalTier(segment_tier, std::move(segments)));
+  doc.AddTier(IntervalTier(state_tier, std::move(states)));
+  return doc;
+}
+
+}  // namespace facework
