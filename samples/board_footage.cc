@@ -1,5 +1,6 @@
 #include "samples/board_footage.h"
 
+#include <array>
 #include <cmath>
 
 #include <Eigen/Geometry>
@@ -95,36 +96,36 @@ void RenderBoardView(const FaceRenderer& renderer, const BoardSpec& board, const
   y0 = std::max(y0, 0);
   x1 = std::min(x1, camera.width - 1);
   y1 = std::min(y1, camera.height - 1);
-  constexpr int kSub = 3;
+  // Integrated over each pixel at an irregular 16-sample pattern: a regular
+  // grid would move near-axis edges, hence the corners, in steps.
+  const std::array<Eigen::Vector2d, kPixelSamples>& samples = PixelSampleOffsets();
   for (int y = y0; y <= y1; ++y) {
     cv::Vec3f* row = linear.ptr<cv::Vec3f>(y);
     for (int x = x0; x <= x1; ++x) {
       double sum = 0.0;
       int on_board = 0;
-      for (int sy = 0; sy < kSub; ++sy) {
-        for (int sx = 0; sx < kSub; ++sx) {
-          const Eigen::Vector2d ray = renderer.RayAt(x + (sx + 0.5) / kSub - 0.5, y + (sy + 0.5) / kSub - 0.5);
-          const Eigen::Vector3d d(ray.x(), ray.y(), 1.0);
-          const double denom = normal.dot(d);
-          if (std::abs(denom) < 1e-9) continue;
-          const double t = normal.dot(origin) / denom;
-          if (t <= 0) continue;
-          const Eigen::Vector3d b = board_from_camera * (t * d);
-          if (b.x() < -kMargin_m || b.y() < -kMargin_m || b.x() > width + kMargin_m || b.y() > height + kMargin_m) continue;
-          ++on_board;
-          double albedo = 0.82;
-          if (denom < 0) {  // the back of the board
-            albedo = 0.35;
-          } else if (b.x() >= 0 && b.y() >= 0 && b.x() < width && b.y() < height) {
-            const int px = std::min(pattern.cols - 1, static_cast<int>(b.x() * px_per_m));
-            const int py = std::min(pattern.rows - 1, static_cast<int>(b.y() * px_per_m));
-            albedo = pattern.at<uint8_t>(py, px) > 127 ? 0.82 : 0.04;
-          }
-          sum += albedo;
+      for (const Eigen::Vector2d& sample : samples) {
+        const Eigen::Vector2d ray = renderer.RayAt(x + sample.x(), y + sample.y());
+        const Eigen::Vector3d d(ray.x(), ray.y(), 1.0);
+        const double denom = normal.dot(d);
+        if (std::abs(denom) < 1e-9) continue;
+        const double t = normal.dot(origin) / denom;
+        if (t <= 0) continue;
+        const Eigen::Vector3d b = board_from_camera * (t * d);
+        if (b.x() < -kMargin_m || b.y() < -kMargin_m || b.x() > width + kMargin_m || b.y() > height + kMargin_m) continue;
+        ++on_board;
+        double albedo = 0.82;
+        if (denom < 0) {  // the back of the board
+          albedo = 0.35;
+        } else if (b.x() >= 0 && b.y() >= 0 && b.x() < width && b.y() < height) {
+          const int px = std::min(pattern.cols - 1, static_cast<int>(b.x() * px_per_m));
+          const int py = std::min(pattern.rows - 1, static_cast<int>(b.y() * px_per_m));
+          albedo = pattern.at<uint8_t>(py, px) > 127 ? 0.82 : 0.04;
         }
+        sum += albedo;
       }
       if (on_board == 0) continue;
-      const float cover = static_cast<float>(on_board) / (kSub * kSub);
+      const float cover = static_cast<float>(on_board) / kPixelSamples;
       const float value = static_cast<float>(shade * sum / on_board);
       row[x] = row[x] * (1.0f - cover) + cv::Vec3f(value, value, value * 0.97f) * cover;
     }

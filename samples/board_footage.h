@@ -23,8 +23,9 @@ BoardSpec DefaultCalibrationBoard();
 std::vector<Rigid3d> MakeBoardPoses(const BoardSpec& board, int num_poses, uint64_t seed);
 
 // Renders the board held at a pose, seen by one camera, in front of the
-// backdrop: the printed pattern with a 12 mm white margin, 3x3 supersampled
-// per pixel and lit like the face, then exposed with the camera's look.
+// backdrop: the printed pattern with a 12 mm white margin, integrated over
+// each pixel at PixelSampleOffsets() (samples/renderer.h) and lit like the
+// face, then exposed with the camera's look.
 // Returns in *corners_in_view how many inner corners project inside the image
 // on the board's printed side.
 void RenderBoardView(const FaceRenderer& renderer, const BoardSpec& board, const cv::Mat& pattern,

@@ -11,7 +11,6 @@ namespace facework {
 namespace {
 
 constexpr int kNoiseTableSize = 1 << 20;
-constexpr int kSuperSamples = 4;  // per axis, for beads
 constexpr float kInf = std::numeric_limits<float>::infinity();
 
 struct RenderBuffers {
@@ -113,6 +112,23 @@ std::array<float, 3> LinearAlbedo(const PaletteColour& colour) {
   std::array<float, 3> out{};
   for (int c = 0; c < 3; ++c) out[c] = static_cast<float>(std::pow(colour.rgb[c] / 255.0, 2.2));
   return out;
+}
+
+const std::array<Eigen::Vector2d, kPixelSamples>& PixelSampleOffsets() {
+  // Sub-grid cells -8..7 in x and y (cell k spans [k, k + 1] / 16 px from
+  // the centre); a sample sits at its cell's centre. Cell (x, y) and its
+  // mirror (-1 - x, -1 - y) are both in the list (point symmetry).
+  static const std::array<Eigen::Vector2d, kPixelSamples> offsets = [] {
+    constexpr int kPattern[kPixelSamples][2] = {{-8, 4}, {-7, 0}, {-6, -4}, {-5, -8}, {-4, 2}, {-3, 6},
+                                                {-2, -6}, {-1, 1}, {0, -2}, {1, 5},  {2, -7}, {3, -3},
+                                                {4, 7},  {5, 3},  {6, -1}, {7, -5}};
+    std::array<Eigen::Vector2d, kPixelSamples> out;
+    for (int i = 0; i < kPixelSamples; ++i) {
+      out[i] = Eigen::Vector2d((kPattern[i][0] + 0.5) / 16.0, (kPattern[i][1] + 0.5) / 16.0);
+    }
+    return out;
+  }();
+  return offsets;
 }
 
 const cv::Mat& SkinTexture() {
@@ -392,35 +408,33 @@ void FaceRenderer::Render(const FaceScene& scene, uint64_t noise_seed, cv::Mat* 
         const float mesh_z = inside ? depth.at<float>(y, x) : -1.0f;
         cv::Vec3f sum(0, 0, 0);
         int hits = 0;
-        for (int sy = 0; sy < kSuperSamples; ++sy) {
-          for (int sx = 0; sx < kSuperSamples; ++sx) {
-            const double u = x + (sx + 0.5) / kSuperSamples - 0.5;
-            const double v = y + (sy + 0.5) / kSuperSamples - 0.5;
-            // Time samples interleaved over the box (indices from its corner,
-            // which may lie outside the image: never negative).
-            const int k = (sx + kSuperSamples * sy + 3 * (x - box_x) + 5 * (y - box_y)) % num_times;
-            const Eigen::Vector2d ray = RayAt(u, v);
-            const Eigen::Vector3d d(ray.x(), ray.y(), 1.0);
-            const Eigen::Vector3d& c = centres[k][b];
-            const double qa = d.squaredNorm(), qb = d.dot(c), qc = c.squaredNorm() - r2;
-            const double disc = qb * qb - qa * qc;
-            if (disc < 0) continue;
-            const double t = (qb - std::sqrt(disc)) / qa;  // camera z of the hit
-            ++total;
-            if (!inside || t >= mesh_z - 2e-4) continue;
-            ++visible;
-            ++hits;
-            const Eigen::Vector3f n = ((t * d - c) / radius).cast<float>();
-            const Eigen::Vector3f view = -d.normalized().cast<float>();
-            float diffuse, specular;
-            BlinnPhong(lights, n, view, 64, &diffuse, &specular);
-            sum += albedo * (kAmbient + 0.05f + diffuse) + cv::Vec3f(1, 1, 1) * (0.7f * specular);
-          }
+        const std::array<Eigen::Vector2d, kPixelSamples>& samples = PixelSampleOffsets();
+        for (int s = 0; s < kPixelSamples; ++s) {
+          const double u = x + samples[s].x();
+          const double v = y + samples[s].y();
+          // Time samples interleaved over the box (indices from its corner,
+          // which may lie outside the image: never negative).
+          const int k = (s + 3 * (x - box_x) + 5 * (y - box_y)) % num_times;
+          const Eigen::Vector2d ray = RayAt(u, v);
+          const Eigen::Vector3d d(ray.x(), ray.y(), 1.0);
+          const Eigen::Vector3d& c = centres[k][b];
+          const double qa = d.squaredNorm(), qb = d.dot(c), qc = c.squaredNorm() - r2;
+          const double disc = qb * qb - qa * qc;
+          if (disc < 0) continue;
+          const double t = (qb - std::sqrt(disc)) / qa;  // camera z of the hit
+          ++total;
+          if (!inside || t >= mesh_z - 2e-4) continue;
+          ++visible;
+          ++hits;
+          const Eigen::Vector3f n = ((t * d - c) / radius).cast<float>();
+          const Eigen::Vector3f view = -d.normalized().cast<float>();
+          float diffuse, specular;
+          BlinnPhong(lights, n, view, 64, &diffuse, &specular);
+          sum += albedo * (kAmbient + 0.05f + diffuse) + cv::Vec3f(1, 1, 1) * (0.7f * specular);
         }
         if (inside && hits > 0) {
-          constexpr int kSamples = kSuperSamples * kSuperSamples;
           cv::Vec3f& pixel_value = linear.at<cv::Vec3f>(y, x);
-          pixel_value = (sum + pixel_value * static_cast<float>(kSamples - hits)) / static_cast<float>(kSamples);
+          pixel_value = (sum + pixel_value * static_cast<float>(kPixelSamples - hits)) / static_cast<float>(kPixelSamples);
         }
       }
     }

@@ -51,7 +51,7 @@ struct BeadView {
 // A software renderer for one camera: a z-buffered rasteriser for the skin
 // (deferred Blinn-Phong shading of a procedural skin texture, lip vermilion,
 // mouth cavity with teeth, the collar), ray-traced beads (glossy spheres,
-// 4x4 supersampled and motion-blurred), a textured backdrop, then the
+// sampled at PixelSampleOffsets() and motion-blurred), a textured backdrop, then the
 // camera's exposure, white balance, vignetting, shot and read noise, sRGB
 // encoding and 8-bit quantisation. Lens distortion is exact at every vertex
 // and ray. Deterministic for a given seed; Render() is const and thread-safe.
@@ -81,6 +81,25 @@ class FaceRenderer {
   cv::Mat rays_;        // CV_32FC2 per pixel centre
   cv::Mat vignette_;    // CV_32F
 };
+
+// The points at which the renderer samples a pixel to integrate it over its
+// area (beads and board footage), as offsets [px] from the pixel centre, each
+// in (-0.5, 0.5). A regular n x n grid has rows and columns of n samples, so
+// an edge within a few degrees of an image axis moves in 1/n px steps (up to
+// 1/(2n) px off) whatever its sub-pixel position, where a real sensor
+// integrates the light over the pixel. This is a 16-sample N-rooks pattern:
+// the samples take 16 distinct x and 16 distinct y values on a 1/16 px
+// sub-grid (at least 0.19 px apart), so an image-aligned edge is off by at most
+// 1/32 px. It is point-symmetric about the pixel centre, as the pixel's
+// aperture is: an odd-moment asymmetry would shift every X-junction of a view
+// the same way for its edge directions, a bias rather than noise. Among such
+// patterns it was picked (by a search on straight edges, no scene data) for
+// the worst rms position error over 8 px of edge across sub-pixel positions:
+// at most 0.030 px at any orientation up to 44 degrees from an axis and 0.048
+// px at 45 (a regular 3 x 3 grid: 0.096 px at 0 and at 45). The same for
+// every pixel, so rendering stays deterministic.
+constexpr int kPixelSamples = 16;
+const std::array<Eigen::Vector2d, kPixelSamples>& PixelSampleOffsets();
 
 // Linear RGB in [0, 1] of a palette colour's nominal sRGB (gamma 2.2), the
 // albedo a bead of that colour is rendered with.

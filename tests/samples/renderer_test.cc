@@ -1,7 +1,12 @@
 #include "samples/renderer.h"
 
+#include <cmath>
+
+#include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
+#include "capture/board.h"
+#include "samples/board_footage.h"
 #include "samples/camera_rig.h"
 #include "samples/virtual_speaker.h"
 
@@ -88,6 +93,87 @@ TEST(FaceRenderer, DeterministicNoise) {
   const RenderedView a = Render(10.0, 2);
   const RenderedView b = Render(10.0, 2);
   EXPECT_EQ(cv::norm(a.image, b.image, cv::NORM_INF), 0.0);
+}
+
+
+// Position [px] of the step edge in a line of linear intensities starting at
+// pixel `first` (pixel i spans [i - 0.5, i + 0.5]), by integrating the profile
+// between its two plateaus: the first plateau's level covers the line from
+// first - 0.5 to the edge.
+double EdgeFromProfile(const std::vector<double>& line, int first) {
+  const size_t n = line.size();
+  const double a = 0.5 * (line[0] + line[1]), b = 0.5 * (line[n - 2] + line[n - 1]);
+  double covered = 0.0;
+  for (const double value : line) covered += (value - b) / (a - b);
+  return first - 0.5 + covered;
+}
+
+// Board footage integrates each pixel over its area: an image-aligned edge of
+// the board moves with the board by any sub-pixel amount. A regular 3 x 3 grid
+// of samples moves it in steps of 1/3 px, up to 1/6 px from the truth; the
+// sampling pattern has one sample per 1/16 px column and row, so the error
+// stays within 1/32 px plus 8-bit quantisation.
+TEST(RenderBoardView, AlignedEdgeMovesSmoothlyWithSubpixelShifts) {
+  Camera camera;
+  camera.id = "cam";
+  camera.width = 640;
+  camera.height = 480;
+  camera.intrinsics = CameraIntrinsics(1000, 1000, 320, 240, 0, 0, 0, 0, 0);
+  camera.world_from_camera = LookAt(Eigen::Vector3d(0, 0, 0.5), Eigen::Vector3d::Zero());
+  CameraLook look;
+  look.vignetting = 0.0;
+  look.read_noise = 0.0;
+  look.shot_noise = 0.0;
+  const FaceRenderer renderer(camera, look, 3);
+  const BoardSpec board = DefaultCalibrationBoard();
+  const double px_per_m = 8000.0, s = board.square_size_m;
+  const cv::Mat pattern = DrawBoardPattern(board, px_per_m);
+  const auto is_black = [&](int i, int j) {
+    return pattern.at<uint8_t>(static_cast<int>((j + 0.5) * s * px_per_m), static_cast<int>((i + 0.5) * s * px_per_m)) < 128;
+  };
+  // A black square on the left column and one on the top row: their outer
+  // edges border the white margin.
+  const int left_j = is_black(0, 0) ? 0 : 1, top_i = left_j;
+  ASSERT_TRUE(is_black(0, left_j) && is_black(top_i, 0));
+  // Printed side towards the camera, board x along world x (as MakeBoardPoses).
+  const Eigen::Quaterniond facing(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()));
+  const Eigen::Vector3d half_board(0.5 * board.squares_x * s, 0.5 * board.squares_y * s, 0.0);
+  constexpr int kSteps = 24;
+  std::vector<double> errors_u, errors_v;
+  for (int k = 0; k < kSteps; ++k) {
+    const double shift_m = (static_cast<double>(k) / kSteps) * 0.5 / 1000.0;  // k/kSteps px
+    const Rigid3d world_from_board(facing, Eigen::Vector3d(shift_m, shift_m, 0) - facing * half_board);
+    const auto project = [&](double bx, double by) {
+      return *camera.Project(world_from_board * Eigen::Vector3d(bx, by, 0));
+    };
+    // The true edges, checked to be image-aligned.
+    const double u_true = project(0, (left_j + 0.5) * s).x();
+    const double v_true = project((top_i + 0.5) * s, 0).y();
+    ASSERT_NEAR(project(0, (left_j + 0.1) * s).x(), u_true, 1e-9);
+    ASSERT_NEAR(project((top_i + 0.1) * s, 0).y(), v_true, 1e-9);
+    cv::Mat bgr;
+    int corners = 0;
+    RenderBoardView(renderer, board, pattern, px_per_m, world_from_board, 7, &bgr, &corners);
+    const auto linear = [&](int x, int y) { return std::pow(bgr.at<cv::Vec3b>(y, x)[1] / 255.0, 2.2); };
+    const int u0 = static_cast<int>(std::lround(u_true)) - 6, v0 = static_cast<int>(std::lround(v_true)) - 6;
+    const int row = static_cast<int>(std::lround(project(0, (left_j + 0.5) * s).y()));
+    const int col = static_cast<int>(std::lround(project((top_i + 0.5) * s, 0).x()));
+    std::vector<double> across_u, across_v;
+    for (int i = 0; i <= 12; ++i) {
+      across_u.push_back(linear(u0 + i, row));
+      across_v.push_back(linear(col, v0 + i));
+    }
+    errors_u.push_back(EdgeFromProfile(across_u, u0) - u_true);
+    errors_v.push_back(EdgeFromProfile(across_v, v0) - v_true);
+  }
+  for (const std::vector<double>* errors : {&errors_u, &errors_v}) {
+    double mean = 0.0;
+    for (const double e : *errors) mean += e / kSteps;
+    EXPECT_LT(std::abs(mean), 0.03);
+    for (int k = 0; k < kSteps; ++k) {
+      EXPECT_LT(std::abs((*errors)[k] - mean), 0.045) << (errors == &errors_u ? "u" : "v") << " shift " << k << "/" << kSteps;
+    }
+  }
 }
 
 }  // namespace

@@ -179,9 +179,12 @@ TEST(GenerateSession, BoardIsDetectable) {
       }
     }
   }
-  // Most views that hold the whole board are detected; a few are too oblique.
+  // Most views that hold the whole board are detected by OpenCV's ArUco
+  // path; a few are too oblique (20 of 28 here since the board is integrated
+  // over the whole pixel rather than a 3 x 3 grid spanning 2/3 of it; 22
+  // before).
   EXPECT_GE(full_views, 6);
-  EXPECT_GE(good_views, full_views * 3 / 4) << good_views << " of " << full_views;
+  EXPECT_GE(good_views, full_views * 2 / 3) << good_views << " of " << full_views;
   ASSERT_GT(errors.size(), 100u);
   std::sort(errors.begin(), errors.end());
   EXPECT_LT(errors[errors.size() / 2], 0.2) << "median corner error [px]";
