@@ -5,6 +5,7 @@ facework_add_library(cli
     command.cc
     export_command.cc
     fitting_commands.cc
+    hmm_commands.cc
     check_command.cc
     labels_command.cc
     progress_bar.cc
@@ -12,6 +13,7 @@ facework_add_library(cli
     synth_command.cc
   PUBLIC_DEPS
     facework::samples
+    facework::hmm
     CLI11::CLI11
 )
 

@@ -53,6 +53,7 @@ void AddLabelsCommands(CLI::App* app);  // labels convert, labels compare
 void AddExportCommands(CLI::App* app);  // export units
 void AddCaptureCommands(CLI::App* app);  // track, triangulate, fill, export
 void AddFittingCommands(CLI::App* app);  // fit, pca, analyze
+void AddHmmCommands(CLI::App* app);  // train, phase, align, synthesize, evaluate (corpus folders)
 
 // The steps, shared by their own command and `run`.
 void RunCheck(const CommonOptions& options);

@@ -30,6 +30,7 @@ int main(int argc, char** argv) {
   facework::AddRunCommand(&app);
   facework::AddLabelsCommands(&app);
   facework::AddExportCommands(&app);
+  facework::AddHmmCommands(&app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

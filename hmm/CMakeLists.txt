@@ -13,6 +13,8 @@ facework_add_library(hmm
     htk_mmf_io.cc
     htk_param_io.cc
     mlpg.cc
+    phasing_model.cc
+    phasing_training.cc
     phone_questions.cc
     synthesis.cc
     training_data.cc

@@ -25,7 +25,9 @@ namespace facework {
 //   0. train HMMs on the acoustic boundaries (TrainOnBoundaries());
 //   for i = 1, 2, ..., max_iterations:
 //   1. align the label sequences with the models of iteration i-1 without
-//      boundary constraints (AlignFree(), minimum durations);
+//      boundary constraints (AlignFree(), minimum durations; for
+//      context-dependent sets, with their phone models by default, see
+//      align_with_phones);
 //   2. estimate the phasing model from the onset delays aligned - acoustic
 //      (PhasingModel::Estimate(), lags per triphone context with back-off);
 //   3. retrain the HMMs from scratch on the gestural boundaries, which are
@@ -80,6 +82,9 @@ struct PhasedModels {
   StateTyingTrees trees;
   bool context_dependent = false;
   PhasingModel phasing;
+  // The phone (context-independent) models trained on the same boundaries
+  // (the first stage of a context-dependent set; equal to set otherwise).
+  HmmModelSet phone_set;
 };
 
 // One iteration of the loop (0: the models trained on acoustic boundaries,
@@ -116,6 +121,19 @@ struct PhasingTrainingOptions {
   // context_dependent.
   std::vector<PhoneQuestion> questions;
   StateTyingOptions tying;
+  // HERest of the final stage (and the tying statistics) within ±W frames
+  // of the training boundaries: 0 pins every model to its segment (the
+  // boundaries are imposed), W > 0 lets them move by up to W frames, < 0
+  // frees them.
+  int boundary_window_frames = 0;
+  // Context-dependent loops only: find the gestural boundaries (step 1) by
+  // aligning the phone models trained on the same boundaries (true, the
+  // default) instead of the tied triphones (see docs/RESULTS.md, "Phasing
+  // model": triphones absorb the anticipation into their contexts and barely
+  // move from the acoustic boundaries; phones cannot, and do move). The lags
+  // are per triphone context either way, and the retrained and synthesising
+  // models are the tied triphones.
+  bool align_with_phones = true;
   // Minimum durations of the unconstrained alignment.
   AlignmentOptions alignment;
   // Frames every training and synthesis segment keeps (>= training.num_states).

@@ -11,3 +11,8 @@ add_dependencies(test_cli_labels_cli facework)
 facework_add_test(cli fitting_cli DEPS facework::fitting)
 target_compile_definitions(test_cli_fitting_cli PRIVATE FACEWORK_BINARY="$<TARGET_FILE:facework>")
 add_dependencies(test_cli_fitting_cli facework)
+
+# train / phase / evaluate / align / synthesize (issue 6).
+facework_add_test(cli hmm_cli DEPS facework::hmm)
+target_compile_definitions(test_cli_hmm_cli PRIVATE FACEWORK_BINARY="$<TARGET_FILE:facework>")
+add_dependencies(test_cli_hmm_cli facework)

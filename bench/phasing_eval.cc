@@ -1,0 +1,741 @@
+// The phasing model on the virtual speaker's corpus (issue #6, parts 6, 8
+// and 10's timing): runs the training loop of the paper's Figure 1
+// (hmm/phasing_training.h) on the 230 training utterances and evaluates it
+// on train and the 10 test utterances:
+//   - RMSE of generated vs original trajectories per iteration, train and
+//     test, CI and CD models, acoustic (iteration 0) vs phased (Figure 3);
+//     both kinds of gestural boundaries for retraining (the alignment itself,
+//     or acoustic + predicted lag);
+//   - the paired test over test utterances, phased CD vs acoustic CD
+//     (paired t-test and exact Wilcoxon signed-rank);
+//   - the estimated lags against the generator's true lags
+//     (ground_truth/boundaries.csv), over models seen >= 10 times;
+//   - the mean gestural - acoustic duration change by position and phone
+//     class (Figure 4) against the generator's (ground_truth/gestural);
+//   - the time of the full CD loop (3 iterations).
+// Writes CSV files and PNG plots (OpenCV) to --out.
+//
+//   facework synth corpus /tmp/corpus
+//   bench_phasing_eval [--corpus /tmp/corpus] [--threads 2] [--out /tmp/phasing_eval]
+//                      [--iterations 3] [--keep-smile] [--mdl-factor 1] [--shrinkage 3]
+//                      [--window 0] [--align-with-triphones] [--only-default] [--measured]
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+#include <string>
+#include <tuple>
+#include <vector>
+
+#include "bench/timing.h"
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/json_reader.h"
+#include "core/strings.h"
+#include "core/trajectory_io.h"
+#include "hmm/phasing_training.h"
+#include "segmentation/phone_classes.h"
+#include "segmentation/tier_io.h"
+
+namespace facework {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Args {
+  fs::path corpus = "/tmp/corpus";
+  fs::path out = "/tmp/phasing_eval";
+  fs::path phone_set = "samples/data/french_speaker.json";
+  int threads = 2;
+  int iterations = 3;
+  bool keep_smile = false;
+  bool measured = false;
+  double mdl_factor = 1.0;
+  double shrinkage = 3.0;
+  int window = 0;
+  bool align_with_phones = true;
+  bool only_default = false;
+};
+
+Args ParseArgs(int argc, char** argv) {
+  Args args;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&]() -> std::string {
+      if (i + 1 >= argc) throw Error(StrCat(a, ": expected a value"));
+      return argv[++i];
+    };
+    if (a == "--corpus") {
+      args.corpus = next();
+    } else if (a == "--out") {
+      args.out = next();
+    } else if (a == "--phone-set") {
+      args.phone_set = next();
+    } else if (a == "--threads") {
+      args.threads = std::stoi(next());
+    } else if (a == "--iterations") {
+      args.iterations = std::stoi(next());
+    } else if (a == "--measured") {
+      args.measured = true;
+    } else if (a == "--keep-smile") {
+      args.keep_smile = true;
+    } else if (a == "--mdl-factor") {
+      args.mdl_factor = std::stod(next());
+    } else if (a == "--window") {
+      args.window = std::stoi(next());
+    } else if (a == "--align-with-triphones") {
+      args.align_with_phones = false;
+    } else if (a == "--only-default") {
+      args.only_default = true;
+    } else if (a == "--shrinkage") {
+      args.shrinkage = std::stod(next());
+    } else {
+      throw Error("unknown argument " + a);
+    }
+  }
+  return args;
+}
+
+struct TrueBoundary {
+  std::string context;  // the incoming triphone
+  std::string kind;     // initial, internal, final
+  double lag_ms = 0;    // realised gestural - acoustic
+};
+
+struct Utterance {
+  TrainingUtterance data;  // phone labels at the acoustic boundaries
+  TimeBase time_base;
+  std::vector<double> acoustic_s;
+  std::vector<double> gestural_s;  // empty if unknown
+};
+
+struct Corpus {
+  std::vector<Utterance> train, test;
+  std::vector<std::string> channels;
+  std::map<std::pair<std::string, int>, TrueBoundary> truth;  // (utterance, segment)
+};
+
+Trajectory DropChannel(const Trajectory& t, const std::string& name) {
+  const std::optional<int> drop = t.FindChannel(name);
+  if (!drop) return t;
+  std::vector<std::string> names;
+  std::vector<int> keep;
+  for (int c = 0; c < t.num_channels(); ++c) {
+    if (c == *drop) continue;
+    names.push_back(t.channel_names()[static_cast<size_t>(c)]);
+    keep.push_back(c);
+  }
+  Trajectory out(t.time_base(), names, t.num_frames());
+  for (int64_t f = 0; f < t.num_frames(); ++f) {
+    for (size_t c = 0; c < keep.size(); ++c) {
+      if (t.IsValid(f, keep[c])) {
+        out.Set(f, static_cast<int>(c), t.value(f, keep[c]));
+      } else {
+        out.SetInvalid(f, static_cast<int>(c));
+      }
+    }
+  }
+  return out;
+}
+
+std::vector<std::string> SplitCsv(const std::string& s) {
+  std::vector<std::string> fields;
+  std::stringstream stream(s);
+  std::string field;
+  while (std::getline(stream, field, ',')) fields.push_back(field);
+  return fields;
+}
+
+Corpus LoadCorpus(const Args& args, const DeltaWindows& windows) {
+  const fs::path index = args.corpus / "corpus.json";
+  const nlohmann::json json = JsonValue::ParseFile(index);
+  const JsonValue root(json, index.string(), "");
+  const JsonValue list = root.Member("utterances");
+  Corpus corpus;
+  for (size_t i = 0; i < list.ArraySize(); ++i) {
+    const JsonValue u = list.Element(i);
+    const std::string id = u.Member("id").Identifier();
+    Trajectory trajectory = ReadTrajectory(args.measured ? args.corpus / u.Member("params").String()
+                                                         : args.corpus / "ground_truth" / "params" / (id + ".ftraj"));
+    if (!args.keep_smile) trajectory = DropChannel(trajectory, "smile");
+    corpus.channels = trajectory.channel_names();
+    const TierDocument doc = ReadTiers(args.corpus / u.Member("labels").String());
+    const IntervalTier* phones = doc.FindIntervalTier("phones");
+    if (phones == nullptr) throw Error(StrCat(u.Member("labels").String(), ": expected a tier \"phones\""));
+    Utterance utt;
+    utt.data = MakeTrainingUtterance(id, trajectory, *phones, windows);
+    utt.time_base = UtteranceTimeBase(trajectory, *phones);
+    utt.acoustic_s = phones->Boundaries();
+    const fs::path gestural = args.corpus / "ground_truth" / "gestural" / (id + ".TextGrid");
+    if (fs::exists(gestural)) {
+      const TierDocument g = ReadTiers(gestural);
+      const IntervalTier* tier = g.FindIntervalTier("gestural");
+      if (tier != nullptr && tier->size() == phones->size()) utt.gestural_s = tier->Boundaries();
+    }
+    (u.Member("set").String() == "test" ? corpus.test : corpus.train).push_back(std::move(utt));
+  }
+  std::ifstream csv(args.corpus / "ground_truth" / "boundaries.csv");
+  std::string line;
+  if (!std::getline(csv, line)) throw Error("boundaries.csv: empty or missing");
+  const std::vector<std::string> header = SplitCsv(line);
+  auto column = [&](const std::string& name) -> size_t {
+    const auto it = std::find(header.begin(), header.end(), name);
+    if (it == header.end()) throw Error(StrCat("boundaries.csv: expected a column ", Quote(name)));
+    return static_cast<size_t>(it - header.begin());
+  };
+  const size_t c_utt = column("utterance"), c_seg = column("segment"), c_ctx = column("context"),
+               c_kind = column("kind"), c_lag = column("realised_lag_ms");
+  while (std::getline(csv, line)) {
+    const std::vector<std::string> f = SplitCsv(line);
+    if (f.size() < header.size()) continue;
+    corpus.truth[{f[c_utt], std::stoi(f[c_seg])}] = {f[c_ctx], f[c_kind], std::stod(f[c_lag])};
+  }
+  return corpus;
+}
+
+std::vector<TrainingUtterance> DataOf(const std::vector<Utterance>& utterances) {
+  std::vector<TrainingUtterance> data;
+  for (const Utterance& u : utterances) data.push_back(u.data);
+  return data;
+}
+
+// Per-utterance RMSE (all channels pooled) of synthesis with `models`, and
+// the pooled RMSE over the set.
+struct SetErrors {
+  std::vector<double> per_utterance;
+  double rmse = 0;
+};
+
+SetErrors Evaluate(const std::vector<Utterance>& utterances, PhasedModels models, bool use_lags,
+                   const Corpus& corpus, int min_segment_frames) {
+  std::vector<std::vector<LabelledSegment>> labels;
+  for (const Utterance& u : utterances) labels.push_back(u.data.segments);
+  AddModelsForLabels(labels, &models);
+  SetErrors e;
+  double total = 0;
+  int64_t count = 0;
+  for (const Utterance& u : utterances) {
+    const SynthesisResult r = SynthesizePhased(u.data.id, u.data.segments, models, use_lags, u.time_base.period_s(),
+                                               min_segment_frames, DeltaWindows(), u.time_base, corpus.channels);
+    std::vector<double> sse;
+    const int64_t frames = AddSquaredErrors(u.data, r.parameters, &sse);
+    double s = 0;
+    for (double v : sse) s += v;
+    const int64_t n = frames * static_cast<int64_t>(sse.size());
+    e.per_utterance.push_back(std::sqrt(s / static_cast<double>(n)));
+    total += s;
+    count += n;
+  }
+  e.rmse = std::sqrt(total / static_cast<double>(count));
+  return e;
+}
+
+// Regularised incomplete beta I_x(a, b) (Numerical Recipes' continued
+// fraction, Lentz's method).
+double IncompleteBeta(double a, double b, double x) {
+  if (x <= 0) return 0;
+  if (x >= 1) return 1;
+  const double front = std::exp(std::lgamma(a + b) - std::lgamma(a) - std::lgamma(b) + a * std::log(x) +
+                                b * std::log1p(-x));
+  if (x > (a + 1) / (a + b + 2)) return 1 - IncompleteBeta(b, a, 1 - x);
+  const double tiny = 1e-300;
+  double c = 1, d = 1 - (a + b) * x / (a + 1);
+  d = 1 / (std::abs(d) < tiny ? tiny : d);
+  double f = d;
+  for (int m = 1; m <= 300; ++m) {
+    for (int step = 0; step < 2; ++step) {
+      const double num = step == 0 ? m * (b - m) * x / ((a + 2 * m - 1) * (a + 2 * m))
+                                   : -(a + m) * (a + b + m) * x / ((a + 2 * m) * (a + 2 * m + 1));
+      d = 1 + num * d;
+      d = 1 / (std::abs(d) < tiny ? tiny : d);
+      c = 1 + num / c;
+      if (std::abs(c) < tiny) c = tiny;
+      f *= c * d;
+    }
+    if (std::abs(c * d - 1) < 1e-15) break;
+  }
+  return front * f / a;
+}
+
+// Two-sided p of the paired t-test of x - y.
+double PairedTTest(const std::vector<double>& x, const std::vector<double>& y, double* t_out) {
+  const size_t n = x.size();
+  double mean = 0;
+  for (size_t i = 0; i < n; ++i) mean += x[i] - y[i];
+  mean /= static_cast<double>(n);
+  double var = 0;
+  for (size_t i = 0; i < n; ++i) var += (x[i] - y[i] - mean) * (x[i] - y[i] - mean);
+  var /= static_cast<double>(n - 1);
+  const double t = mean / std::sqrt(var / static_cast<double>(n));
+  *t_out = t;
+  const double df = static_cast<double>(n - 1);
+  return IncompleteBeta(df / 2, 0.5, df / (df + t * t));
+}
+
+// Exact two-sided p of the Wilcoxon signed-rank test (enumeration, n <= 20).
+double WilcoxonSignedRank(const std::vector<double>& x, const std::vector<double>& y) {
+  std::vector<std::pair<double, double>> d;  // |diff|, sign
+  for (size_t i = 0; i < x.size(); ++i) {
+    if (x[i] != y[i]) d.push_back({std::abs(x[i] - y[i]), x[i] > y[i] ? 1.0 : -1.0});
+  }
+  std::sort(d.begin(), d.end());
+  const size_t n = d.size();
+  std::vector<double> ranks(n);
+  for (size_t i = 0; i < n;) {
+    size_t j = i;
+    while (j < n && d[j].first == d[i].first) ++j;
+    for (size_t k = i; k < j; ++k) ranks[k] = 0.5 * static_cast<double>(i + j + 1);
+    i = j;
+  }
+  double w_plus = 0, total = 0;
+  for (size_t i = 0; i < n; ++i) {
+    total += ranks[i];
+    if (d[i].second > 0) w_plus += ranks[i];
+  }
+  const double observed = std::abs(w_plus - total / 2);
+  int64_t extreme = 0;
+  const int64_t cases = int64_t{1} << n;
+  for (int64_t mask = 0; mask < cases; ++mask) {
+    double w = 0;
+    for (size_t i = 0; i < n; ++i) {
+      if ((mask >> i) & 1) w += ranks[i];
+    }
+    if (std::abs(w - total / 2) >= observed - 1e-9) ++extreme;
+  }
+  return static_cast<double>(extreme) / static_cast<double>(cases);
+}
+
+double Correlation(const std::vector<double>& x, const std::vector<double>& y) {
+  const double n = static_cast<double>(x.size());
+  double sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0;
+  for (size_t i = 0; i < x.size(); ++i) {
+    sx += x[i], sy += y[i], sxx += x[i] * x[i], syy += y[i] * y[i], sxy += x[i] * y[i];
+  }
+  return (sxy - sx * sy / n) / std::sqrt((sxx - sx * sx / n) * (syy - sy * sy / n));
+}
+
+// ---- Plots (OpenCV) ---------------------------------------------------------
+
+struct Plot {
+  cv::Mat image;
+  cv::Rect area;
+  double x0, x1, y0, y1;
+
+  Plot(const std::string& title, double xa, double xb, double ya, double yb, const std::string& x_label,
+       const std::string& y_label)
+      : image(480, 720, CV_8UC3, cv::Scalar(255, 255, 255)), area(80, 40, 600, 360), x0(xa), x1(xb), y0(ya), y1(yb) {
+    cv::rectangle(image, area, cv::Scalar(0, 0, 0), 1);
+    cv::putText(image, title, {80, 25}, cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+    cv::putText(image, x_label, {330, 460}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+    cv::putText(image, y_label, {5, 470}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+    for (int i = 0; i <= 4; ++i) {
+      const double v = y0 + (y1 - y0) * i / 4.0;
+      const cv::Point p = At(x0, v);
+      cv::line(image, p, {p.x - 5, p.y}, cv::Scalar(0, 0, 0), 1);
+      char text[32];
+      std::snprintf(text, sizeof text, "%.3g", v);
+      cv::putText(image, text, {8, p.y + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+    }
+  }
+  cv::Point At(double x, double y) const {
+    return {area.x + static_cast<int>(std::lround((x - x0) / (x1 - x0) * area.width)),
+            area.y + area.height - static_cast<int>(std::lround((y - y0) / (y1 - y0) * area.height))};
+  }
+  void XTick(double x, const std::string& text) {
+    const cv::Point p = At(x, y0);
+    cv::line(image, p, {p.x, p.y + 5}, cv::Scalar(0, 0, 0), 1);
+    cv::putText(image, text, {p.x - 4 * static_cast<int>(text.size()), p.y + 20}, cv::FONT_HERSHEY_SIMPLEX, 0.38,
+                cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  }
+  void Legend(int row, const std::string& text, const cv::Scalar& colour, int thickness) {
+    const int y = area.y + 15 + 18 * row;
+    cv::line(image, {area.x + area.width - 200, y}, {area.x + area.width - 170, y}, colour, thickness, cv::LINE_AA);
+    cv::putText(image, text, {area.x + area.width - 165, y + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0),
+                1, cv::LINE_AA);
+  }
+  void Save(const fs::path& path) const {
+    AtomicFile file(path);
+    if (!cv::imwrite(file.temp_path().string(), image)) throw Error(StrCat(path.string(), ": cannot write PNG"));
+    file.Commit();
+  }
+};
+
+struct Curve {
+  std::string name;
+  std::vector<double> train, test;  // per iteration
+};
+
+void WriteCsv(const fs::path& path, const std::string& text) { WriteFileAtomically(path, text); }
+
+int Run(int argc, char** argv) {
+  const Args args = ParseArgs(argc, argv);
+  const DeltaWindows windows;
+  Corpus corpus;
+  const double load_s = SecondsOf([&] { corpus = LoadCorpus(args, windows); });
+  std::printf("corpus %s: %zu train / %zu test utterances, %zu channels (%s), loaded in %.2f s\n",
+              args.corpus.string().c_str(), corpus.train.size(), corpus.test.size(), corpus.channels.size(),
+              args.measured ? "measured: params/, with noise"
+              : args.keep_smile ? "ground truth with the smile"
+                                : "ground truth without the smile",
+              load_s);
+  CreateFolders(args.out);
+  const PhoneClassMap classes = ReadPhoneClasses(args.phone_set);
+  const std::vector<TrainingUtterance> train = DataOf(corpus.train);
+  const double period_s = corpus.train.front().time_base.period_s();
+
+  PhasingTrainingOptions base;
+  base.training.num_threads = args.threads;
+  base.questions = MakePhoneQuestions(classes);
+  base.tying.mdl_factor = args.mdl_factor;
+  base.phone_classes = classes;
+  base.phasing.shrinkage = args.shrinkage;
+  base.max_iterations = args.iterations;
+  base.convergence_threshold = 0;  // run every iteration, report the changes
+  base.frame_period_s = period_s;
+  base.boundary_window_frames = args.window;
+  base.align_with_phones = args.align_with_phones;
+  std::printf("options: 3 states, min 1 frame/state and %d frames/segment (alignment, training, synthesis), "
+              "tying MDL factor %.2f, shrinkage k = %.1f, %d phasing iterations, %d threads\n",
+              base.min_segment_frames, args.mdl_factor, args.shrinkage, args.iterations, args.threads);
+
+  struct Run {
+    std::string name;
+    bool cd;
+    GesturalBoundaryMode mode;
+  };
+  std::vector<Run> runs = {{"CD, predicted lags", true, GesturalBoundaryMode::kPredictedLags},
+                                 {"CD, alignment", true, GesturalBoundaryMode::kAlignment},
+                                 {"CI, predicted lags", false, GesturalBoundaryMode::kPredictedLags},
+                                 {"CI, alignment", false, GesturalBoundaryMode::kAlignment}};
+  if (args.only_default) runs.resize(1);
+  std::vector<Curve> curves;
+  std::vector<PhasingTrainingResult> results;
+  std::vector<SetErrors> test_acoustic, test_phased;
+  std::string figure3 = "run,iteration,train_rmse,test_rmse,relative_change,mean_delay_ms,mean_abs_delay_ms,seconds\n";
+  for (const Run& run : runs) {
+    PhasingTrainingOptions options = base;
+    options.context_dependent = run.cd;
+    options.boundaries = run.mode;
+    Curve curve{run.name, {}, {}};
+    SetErrors first, last;
+    std::printf("\n%s\n  %-4s %11s %11s %9s %11s %11s %8s\n", run.name.c_str(), "it", "train RMSE", "test RMSE",
+                "change", "mean delay", "|delay|", "time [s]");
+    options.on_iteration = [&](const PhasingIteration& it, const PhasedModels& models) {
+      const SetErrors test = Evaluate(corpus.test, models, it.iteration > 0, corpus, options.min_segment_frames);
+      (it.iteration == 0 ? first : last) = test;
+      curve.train.push_back(it.train_rmse);
+      curve.test.push_back(test.rmse);
+      std::printf("  %-4d %11.5f %11.5f %8.2f%% %11.1f %11.1f %8.2f\n", it.iteration, it.train_rmse, test.rmse,
+                  100 * it.relative_change, it.mean_delay_ms, it.mean_abs_delay_ms, it.seconds);
+      std::fflush(stdout);
+      figure3 += StrCat(run.name == "" ? "" : run.name, ",", it.iteration, ",", it.train_rmse, ",", test.rmse, ",",
+                        it.relative_change, ",", it.mean_delay_ms, ",", it.mean_abs_delay_ms, ",", it.seconds, "\n");
+    };
+    PhasingTrainingResult result = TrainPhasingModel(train, options);
+    std::printf("  loop: %.2f s for %zu iterations (+ acoustic training), %zu warnings%s%s\n", result.seconds,
+                result.iterations.size() - 1, result.warnings.size(), result.warnings.empty() ? "" : ": ",
+                result.warnings.empty() ? "" : result.warnings.front().c_str());
+    curves.push_back(curve);
+    results.push_back(std::move(result));
+    test_acoustic.push_back(first);
+    test_phased.push_back(last);
+  }
+  WriteCsv(args.out / "figure3_rmse.csv", figure3);
+
+  // Oracle: CD models trained on the generator's true gestural boundaries
+  // (repaired to >= min_segment_frames) and synthesised from them: the best
+  // a perfect phasing model could do with these HMMs.
+  {
+    auto true_segments = [&](const Utterance& u) {
+      std::vector<double> b = u.gestural_s;
+      for (double& x : b) x = std::clamp(x, u.acoustic_s.front(), u.acoustic_s.back());
+      std::vector<std::string> labels;
+      for (const LabelledSegment& s : u.data.segments) labels.push_back(s.label);
+      std::vector<LabelledSegment> segments = SegmentsFromBoundaries(b, labels, u.time_base);
+      segments.front().begin_frame = 0;
+      segments.back().end_frame = u.data.num_frames();
+      for (size_t k = 1; k < segments.size(); ++k) {
+        segments[k].begin_frame = std::clamp<int64_t>(segments[k].begin_frame, 0, u.data.num_frames());
+        segments[k - 1].end_frame = segments[k].begin_frame;
+      }
+      return PredictGesturalSegments(u.data.id, segments, {}, period_s, base.min_segment_frames);
+    };
+    for (const bool cd : {false, true}) {
+      std::vector<TrainingUtterance> oracle_train = train;
+      for (size_t i = 0; i < oracle_train.size(); ++i) oracle_train[i].segments = true_segments(corpus.train[i]);
+      PhasingTrainingOptions options = base;
+      options.context_dependent = cd;
+      PhasedModels oracle = TrainOnBoundaries(oracle_train, options);
+      std::vector<std::vector<LabelledSegment>> test_segments;
+      for (const Utterance& u : corpus.test) test_segments.push_back(true_segments(u));
+      AddModelsForLabels(test_segments, &oracle);
+      double total = 0;
+      int64_t count = 0;
+      for (size_t i = 0; i < corpus.test.size(); ++i) {
+        std::vector<LabelledSegment> segments = test_segments[i];
+        if (cd) segments = WithTriphoneContext(segments);
+        const SynthesisResult r = Synthesize(segments, oracle.set, CentralPhoneLookup(oracle.set), DeltaWindows(),
+                                             corpus.test[i].time_base, corpus.channels);
+        std::vector<double> sse;
+        count += AddSquaredErrors(corpus.test[i].data, r.parameters, &sse) * static_cast<int64_t>(sse.size());
+        for (double v : sse) total += v;
+      }
+      std::printf("\noracle %s: trained on and synthesised from the true gestural boundaries: test RMSE %.5f\n",
+                  cd ? "CD" : "CI", std::sqrt(total / static_cast<double>(count)));
+    }
+  }
+
+  // Determinism across thread counts: the CD loop, 1 iteration, 1 vs 2 threads.
+  {
+    PhasingTrainingOptions one = base;
+    one.max_iterations = 1;
+    one.training.num_threads = 1;
+    PhasingTrainingOptions two = one;
+    two.training.num_threads = 2;
+    const PhasingTrainingResult a = TrainPhasingModel(train, one);
+    const PhasingTrainingResult b = TrainPhasingModel(train, two);
+    std::printf("\nCD loop (1 iteration) on 1 and 2 threads: %.2f s / %.2f s, models and lags bit-identical: %s\n",
+                a.seconds, b.seconds,
+                a.models.set == b.models.set && a.models.phasing == b.models.phasing ? "yes" : "NO");
+  }
+
+  // Figure 3 plot.
+  {
+    double lo = 1e9, hi = 0;
+    for (const Curve& c : curves) {
+      for (double v : c.train) lo = std::min(lo, v), hi = std::max(hi, v);
+      for (double v : c.test) lo = std::min(lo, v), hi = std::max(hi, v);
+    }
+    const double pad = 0.05 * (hi - lo);
+    Plot plot("Figure 3: RMSE per phasing iteration; thick: train, thin: test", -0.2, args.iterations + 0.2, lo - pad,
+              hi + pad, "iteration (0 = acoustic boundaries)", "RMSE");
+    const cv::Scalar colours[] = {{40, 40, 200}, {40, 160, 40}, {0, 0, 0}, {150, 150, 150}};
+    for (int i = 0; i <= args.iterations; ++i) plot.XTick(i, std::to_string(i));
+    for (size_t c = 0; c < curves.size(); ++c) {
+      for (const auto& [values, thickness] : {std::pair<const std::vector<double>*, int>{&curves[c].train, 3},
+                                              {&curves[c].test, 1}}) {
+        for (size_t i = 0; i + 1 < values->size(); ++i) {
+          cv::line(plot.image, plot.At(static_cast<double>(i), (*values)[i]),
+                   plot.At(static_cast<double>(i + 1), (*values)[i + 1]), colours[c], thickness, cv::LINE_AA);
+        }
+        for (size_t i = 0; i < values->size(); ++i) {
+          cv::circle(plot.image, plot.At(static_cast<double>(i), (*values)[i]), 3, colours[c], cv::FILLED);
+        }
+      }
+      plot.Legend(static_cast<int>(c), curves[c].name, colours[c], 3);
+    }
+    plot.Save(args.out / "figure3_rmse.png");
+  }
+
+  // Summary against the targets, for the default run (CD, predicted lags).
+  const PhasingTrainingResult& main = results[0];
+  std::printf("\n== targets (default: CD models, gestural boundaries = acoustic + predicted lags) ==\n");
+  for (size_t r = 0; r < runs.size(); ++r) {
+    const double gain = 1 - curves[r].test.back() / curves[r].test.front();
+    double t = 0;
+    const double p_t = PairedTTest(test_acoustic[r].per_utterance, test_phased[r].per_utterance, &t);
+    const double p_w = WilcoxonSignedRank(test_acoustic[r].per_utterance, test_phased[r].per_utterance);
+    int better = 0;
+    for (size_t i = 0; i < test_acoustic[r].per_utterance.size(); ++i) {
+      better += test_phased[r].per_utterance[i] < test_acoustic[r].per_utterance[i];
+    }
+    std::printf("%-20s test RMSE acoustic %.5f -> phased %.5f: %5.1f %% lower (target >= 15 %%: %s); %d/%zu "
+                "utterances better; paired t = %.2f, p = %.2g; Wilcoxon exact p = %.3g (target p < 0.01: %s)\n",
+                runs[r].name.c_str(), curves[r].test.front(), curves[r].test.back(), 100 * gain,
+                gain >= 0.15 ? "met" : "NOT met", better, test_acoustic[r].per_utterance.size(), t, p_t, p_w,
+                p_t < 0.01 ? "met" : "NOT met");
+  }
+  {
+    std::string csv = "utterance,rmse_acoustic_cd,rmse_phased_cd\n";
+    for (size_t i = 0; i < corpus.test.size(); ++i) {
+      csv += StrCat(corpus.test[i].data.id, ",", test_acoustic[0].per_utterance[i], ",",
+                    test_phased[0].per_utterance[i], "\n");
+    }
+    WriteCsv(args.out / "test_utterances.csv", csv);
+  }
+  for (size_t r = 0; r < runs.size(); ++r) {
+    const std::vector<PhasingIteration>& its = results[r].iterations;
+    std::string changes;
+    for (size_t i = 1; i < its.size(); ++i) changes += StrCat(i == 1 ? "" : ", ", FormatDouble(100 * its[i].relative_change).substr(0, 5), " %");
+    const bool met = its.size() >= 4 && its[3].relative_change < 0.01;
+    std::printf("%-20s train RMSE change per iteration 1..%zu: %s (target < 1 %% after the 2nd: %s)\n",
+                runs[r].name.c_str(), its.size() - 1, changes.c_str(), met ? "met" : "NOT met");
+  }
+
+  // Lags vs the generator's true lags: per model (triphone at a position)
+  // seen >= 10 times, per phone at a position seen >= 10 times (the back-off
+  // level), and per boundary (the lag synthesis uses vs the realised one).
+  {
+    using Key = std::pair<UtterancePosition, std::string>;
+    std::map<Key, std::pair<double, int>> truth_tri, truth_phone;  // sum, count
+    for (const Utterance& u : corpus.train) {
+      const int64_t n = static_cast<int64_t>(u.data.segments.size());
+      for (int64_t k = 1; k < n; ++k) {
+        const auto it = corpus.truth.find({u.data.id, static_cast<int>(k)});
+        if (it == corpus.truth.end()) continue;
+        for (const auto& [table, name] : {std::pair<std::map<Key, std::pair<double, int>>*, std::string>{
+                                        &truth_tri, it->second.context},
+                                    {&truth_phone, CentralPhone(it->second.context)}}) {
+          auto& t = (*table)[{OnsetPosition(k, n), name}];
+          t.first += it->second.lag_ms;
+          ++t.second;
+        }
+      }
+    }
+    std::printf("\nlags vs the generator's true lags (training utterances; targets r >= 0.9, MAE <= 20 ms)\n");
+    std::printf("  %-20s %-26s %6s %7s %9s %9s\n", "run", "over", "n", "r", "MAE [ms]", "bias [ms]");
+    for (size_t r = 0; r < runs.size(); ++r) {
+      const PhasingModel& phasing = results[r].models.phasing;
+      auto report = [&](const char* over, const std::vector<double>& est, const std::vector<double>& tru,
+                        bool target) {
+        double mae = 0, bias = 0;
+        for (size_t i = 0; i < est.size(); ++i) mae += std::abs(est[i] - tru[i]), bias += est[i] - tru[i];
+        mae /= static_cast<double>(std::max<size_t>(est.size(), 1));
+        bias /= static_cast<double>(std::max<size_t>(est.size(), 1));
+        const double rho = est.size() > 2 ? Correlation(est, tru) : std::nan("");
+        std::printf("  %-20s %-26s %6zu %7.3f %9.1f %+9.1f%s\n", runs[r].name.c_str(), over, est.size(), rho, mae,
+                    bias,
+                    target ? StrCat("   r ", rho >= 0.9 ? "met" : "NOT met", ", MAE ", mae <= 20 ? "met" : "NOT met")
+                                 .c_str()
+                           : "");
+      };
+      std::string csv = "level,position,model,count,estimated_lag_ms,true_lag_ms\n";
+      for (const auto& [level, table, truth] :
+           {std::tuple<const char*, const PhasingModel::Table*, const std::map<Key, std::pair<double, int>>*>{
+                "triphone", &phasing.triphones(), &truth_tri},
+            {"phone", &phasing.phones(), &truth_phone}}) {
+        std::vector<double> est, tru;
+        for (const auto& [key, s] : *table) {
+          const auto it = truth->find(key);
+          if (s.count < 10 || it == truth->end()) continue;
+          est.push_back(phasing.LagMs(key.second, key.first));
+          tru.push_back(it->second.first / it->second.second);
+          csv += StrCat(level, ",", PositionName(key.first), ",", key.second, ",", s.count, ",", est.back(), ",",
+                        tru.back(), "\n");
+        }
+        report(StrCat(level, "s seen >= 10 times").c_str(), est, tru, std::string(level) == "triphone");
+        if (r == 0 && std::string(level) == "phone") {
+          double lo = -320, hi = 320;
+          Plot plot("lag [ms] per phone and position seen >= 10 times", lo, hi, lo, hi,
+                    "true lag [ms]", "estimated [ms]");
+          for (int v = -300; v <= 300; v += 100) plot.XTick(v, std::to_string(v));
+          cv::line(plot.image, plot.At(lo, lo), plot.At(hi, hi), cv::Scalar(180, 180, 180), 1, cv::LINE_AA);
+          for (size_t i = 0; i < est.size(); ++i) {
+            cv::circle(plot.image, plot.At(tru[i], est[i]), 3, cv::Scalar(200, 60, 30), cv::FILLED, cv::LINE_AA);
+          }
+          plot.Save(args.out / "lags.png");
+        }
+      }
+      std::vector<double> est, tru;
+      for (const Utterance& u : corpus.train) {
+        std::vector<std::string> labels;
+        for (const LabelledSegment& s : WithTriphoneContext(u.data.segments)) labels.push_back(s.label);
+        const std::vector<double> lags = phasing.OnsetLagsMs(labels);
+        for (size_t k = 1; k < labels.size(); ++k) {
+          const auto it = corpus.truth.find({u.data.id, static_cast<int>(k)});
+          if (it == corpus.truth.end()) continue;
+          est.push_back(lags[k - 1]);
+          tru.push_back(it->second.lag_ms);
+        }
+      }
+      report("every boundary", est, tru, false);
+      if (r == 0) WriteCsv(args.out / "lags.csv", csv);
+    }
+  }
+
+  // Figure 4: duration change gestural - acoustic by position and class, on
+  // the training utterances: the phasing model's (predicted gestural
+  // segments) vs the generator's (true gestural boundaries).
+  {
+    const std::vector<std::string> order = {"initial",  "final",    "unrounded_vowel", "rounded_vowel", "semivowel",
+                                            "bilabial", "alveolar", "labiodental",     "other_consonant"};
+    std::printf("\nFigure 4: mean duration change gestural - acoustic [ms], training utterances\n  %-20s",
+                "run \\ segment");
+    for (const std::string& key : order) std::printf(" %9.9s", key.c_str());
+    std::printf(" %7s\n", "signs");
+    std::string csv = "run,segment,count,estimated_ms,true_ms\n";
+    for (size_t r = 0; r <= runs.size(); ++r) {
+      std::map<std::string, std::pair<double, int>> estimated, actual;
+      const PhasingModel& phasing = results[std::min(r, runs.size() - 1)].models.phasing;
+      for (const Utterance& u : corpus.train) {
+        if (u.gestural_s.empty()) continue;
+        const std::vector<LabelledSegment> g =
+            PhasedSegments(u.data.id, u.data.segments, phasing, true, period_s, base.min_segment_frames);
+        const size_t n = g.size();
+        for (size_t k = 1; k + 1 < n; ++k) {
+          const auto cls = classes.find(u.data.segments[k].label);
+          std::string key = cls == classes.end() ? "?" : cls->second;
+          if (k == 1) key = "initial";
+          if (k + 2 == n) key = "final";
+          const double est_ms =
+              1e3 * period_s * static_cast<double>(g[k].num_frames() - u.data.segments[k].num_frames());
+          const double true_ms =
+              1e3 * ((u.gestural_s[k + 1] - u.gestural_s[k]) - (u.acoustic_s[k + 1] - u.acoustic_s[k]));
+          estimated[key].first += est_ms, ++estimated[key].second;
+          actual[key].first += true_ms, ++actual[key].second;
+        }
+      }
+      const bool is_truth = r == runs.size();
+      std::printf("  %-20s", is_truth ? "generator (true)" : runs[r].name.c_str());
+      int matches = 0, total = 0;
+      for (const std::string& key : order) {
+        const double e = estimated[key].first / std::max(estimated[key].second, 1);
+        const double t = actual[key].first / std::max(actual[key].second, 1);
+        matches += (e > 0) == (t > 0);
+        ++total;
+        std::printf(" %9.1f", is_truth ? t : e);
+        if (!is_truth) csv += StrCat(runs[r].name, ",", key, ",", estimated[key].second, ",", e, ",", t, "\n");
+      }
+      if (is_truth) {
+        std::printf("\n");
+      } else {
+        std::printf(" %3d / %d%s\n", matches, total, matches == total ? "" : "  (target: all)");
+      }
+      if (r != 0) continue;
+      Plot plot("Figure 4: gestural - acoustic duration [ms]; dark: estimated, light: true", 0,
+                static_cast<double>(order.size()), -80, 260, "", "ms");
+      cv::line(plot.image, plot.At(0, 0), plot.At(static_cast<double>(order.size()), 0), cv::Scalar(0, 0, 0), 1);
+      for (size_t i = 0; i < order.size(); ++i) {
+        const std::string& key = order[i];
+        const double e = estimated[key].first / std::max(estimated[key].second, 1);
+        const double t = actual[key].first / std::max(actual[key].second, 1);
+        const double x = static_cast<double>(i);
+        cv::rectangle(plot.image, plot.At(x + 0.15, std::clamp(e, -80.0, 260.0)), plot.At(x + 0.5, 0),
+                      cv::Scalar(120, 60, 20), cv::FILLED);
+        cv::rectangle(plot.image, plot.At(x + 0.5, std::clamp(t, -80.0, 260.0)), plot.At(x + 0.85, 0),
+                      cv::Scalar(230, 190, 150), cv::FILLED);
+        plot.XTick(x + 0.5, key.substr(0, 8));
+      }
+      plot.Save(args.out / "figure4_durations.png");
+    }
+    WriteCsv(args.out / "figure4_durations.csv", csv);
+  }
+
+  std::printf("\ntiming: full CD loop (230 utterances, tied CD models, %d phasing iterations, %d threads): %.2f s "
+              "(target < 60 s on 2 cores: %s)\n",
+              args.iterations, args.threads, main.seconds, main.seconds < 60 ? "met" : "NOT met");
+  main.models.phasing.Save(args.out / "phasing_model.json");
+  const bool round_trip = PhasingModel::Load(args.out / "phasing_model.json") == main.models.phasing;
+  std::printf("phasing model saved to %s, exact round trip: %s\n", (args.out / "phasing_model.json").string().c_str(),
+              round_trip ? "yes" : "NO");
+  std::printf("CSV and PNG files in %s\n", args.out.string().c_str());
+  return round_trip ? 0 : 1;
+}
+
+}  // namespace
+}  // namespace facework
+
+int main(int argc, char** argv) {
+  try {
+    return facework::Run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_phasing_eval: %s\n", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,416 @@
+// facework train|phase|align|synthesize|evaluate: trajectory HMMs and the
+// phasing model (issue 6, part 11) on a corpus folder (corpus.json, as
+// `facework synth corpus` writes it; docs/virtual-speaker.md).
+//
+// A model folder (--models DIR) holds
+//   models.json          format "facework-hmm-models", format_version 1: kind
+//                        (phones or tied triphones), channels, frame period,
+//                        minimum segment frames;
+//   cmp.mmf, dur.mmf     the HMMs and their state durations (HTK/HTS text MMFs);
+//   trees.inf            the state-tying trees (triphones; HTS layout);
+//   phasing_model.json   the phasing model (after `facework phase`).
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "cli/command.h"
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/json_reader.h"
+#include "core/strings.h"
+#include "core/trajectory_io.h"
+#include "hmm/decision_tree_io.h"
+#include "hmm/htk_mmf_io.h"
+#include "hmm/phasing_training.h"
+#include "samples/embedded_data.h"
+#include "segmentation/phone_classes.h"
+#include "segmentation/tier_io.h"
+
+namespace facework {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr const char* kModelsFormat = "facework-hmm-models";
+constexpr int kModelsFormatVersion = 1;
+
+struct HmmFlags {
+  CommonOptions common;
+  std::string corpus;
+  std::string models;
+  std::string out;
+  std::string params = "measured";  // measured (params/) or ground_truth
+  std::string set = "test";         // train, test or all
+  std::string phone_set;
+  std::string boundaries = "lags";  // lags or alignment
+  bool phones = false;              // --ci
+  bool keep_smile = false;
+  bool no_phasing = false;
+  int iterations = 3;
+  double mdl_factor = 1.0;
+};
+
+struct CorpusUtterance {
+  TrainingUtterance data;  // phone labels at the acoustic boundaries
+  TimeBase time_base;
+  std::string set;
+};
+
+struct LoadedCorpus {
+  std::vector<CorpusUtterance> utterances;
+  std::vector<std::string> channels;
+  double frame_period_s = 0.01;
+};
+
+LoadedCorpus LoadCorpus(const HmmFlags& f) {
+  if (f.params != "measured" && f.params != "ground_truth") {
+    throw Error(StrCat("--params: expected measured or ground_truth, got ", Quote(f.params)));
+  }
+  const fs::path root_path = f.corpus;
+  const fs::path index = root_path / "corpus.json";
+  const nlohmann::json json = JsonValue::ParseFile(index);
+  const JsonValue root(json, index.string(), "");
+  if (root.Member("format").String() != "facework-corpus") {
+    throw Error(StrCat(index.string(), ": expected \"format\": \"facework-corpus\""));
+  }
+  const JsonValue list = root.Member("utterances");
+  LoadedCorpus corpus;
+  for (size_t i = 0; i < list.ArraySize(); ++i) {
+    const JsonValue u = list.Element(i);
+    const std::string id = u.Member("id").Identifier();
+    const fs::path params = f.params == "ground_truth" ? root_path / "ground_truth" / "params" / (id + ".ftraj")
+                                                       : root_path / u.Member("params").String();
+    Trajectory trajectory = ReadTrajectory(params);
+    if (!f.keep_smile) {
+      if (const std::optional<int> smile = trajectory.FindChannel("smile")) {
+        std::vector<std::string> names;
+        for (int c = 0; c < trajectory.num_channels(); ++c) {
+          if (c != *smile) names.push_back(trajectory.channel_names()[static_cast<size_t>(c)]);
+        }
+        Trajectory kept(trajectory.time_base(), names, trajectory.num_frames());
+        for (int64_t t = 0; t < trajectory.num_frames(); ++t) {
+          for (int c = 0, k = 0; c < trajectory.num_channels(); ++c) {
+            if (c == *smile) continue;
+            if (trajectory.IsValid(t, c)) {
+              kept.Set(t, k, trajectory.value(t, c));
+            } else {
+              kept.SetInvalid(t, k);
+            }
+            ++k;
+          }
+        }
+        trajectory = std::move(kept);
+      }
+    }
+    if (!corpus.channels.empty() && trajectory.channel_names() != corpus.channels) {
+      throw Error(StrCat(params.string(), ": channels differ from the corpus's first utterance"));
+    }
+    corpus.channels = trajectory.channel_names();
+    corpus.frame_period_s = trajectory.time_base().period_s();
+    const std::string labels = u.Member("labels").String();
+    const TierDocument doc = ReadTiers(root_path / labels);
+    const IntervalTier* phones = doc.FindIntervalTier("phones");
+    if (phones == nullptr) throw Error(StrCat(labels, ": expected a tier \"phones\""));
+    CorpusUtterance utt;
+    utt.data = MakeTrainingUtterance(id, trajectory, *phones, DeltaWindows());
+    utt.time_base = UtteranceTimeBase(trajectory, *phones);
+    utt.set = u.Member("set").String();
+    corpus.utterances.push_back(std::move(utt));
+  }
+  if (corpus.utterances.empty()) throw Error(StrCat(index.string(), ": no utterances"));
+  return corpus;
+}
+
+std::vector<const CorpusUtterance*> Select(const LoadedCorpus& corpus, const std::string& set) {
+  if (set != "train" && set != "test" && set != "all") {
+    throw Error(StrCat("--set: expected train, test or all, got ", Quote(set)));
+  }
+  std::vector<const CorpusUtterance*> out;
+  for (const CorpusUtterance& u : corpus.utterances) {
+    if (set == "all" || u.set == set) out.push_back(&u);
+  }
+  if (out.empty()) throw Error(StrCat("the corpus has no ", set, " utterances"));
+  return out;
+}
+
+PhasingTrainingOptions LoopOptions(const HmmFlags& f, const LoadedCorpus& corpus) {
+  PhasingTrainingOptions options;
+  options.training.num_threads = f.common.threads;
+  options.context_dependent = !f.phones;
+  options.phone_classes = f.phone_set.empty()
+                              ? ParsePhoneClasses(EmbeddedFile("french_speaker.json"), "french_speaker.json")
+                              : ReadPhoneClasses(f.phone_set);
+  options.questions = MakePhoneQuestions(options.phone_classes);
+  options.tying.mdl_factor = f.mdl_factor;
+  options.max_iterations = f.iterations;
+  options.frame_period_s = corpus.frame_period_s;
+  if (f.boundaries == "lags") {
+    options.boundaries = GesturalBoundaryMode::kPredictedLags;
+  } else if (f.boundaries == "alignment") {
+    options.boundaries = GesturalBoundaryMode::kAlignment;
+  } else {
+    throw Error(StrCat("--boundaries: expected lags or alignment, got ", Quote(f.boundaries)));
+  }
+  return options;
+}
+
+void SaveModels(const PhasedModels& models, const LoadedCorpus& corpus, int min_segment_frames, bool with_phasing,
+                const fs::path& folder) {
+  CreateFolders(folder);
+  WriteHtkMmf(models.set, folder / "cmp.mmf");
+  WriteHtkDurationMmf(models.set, folder / "dur.mmf");
+  if (models.context_dependent) WriteStateTyingTrees(models.trees, folder / "trees.inf");
+  if (with_phasing) models.phasing.Save(folder / "phasing_model.json");
+  nlohmann::json json;
+  json["format"] = kModelsFormat;
+  json["format_version"] = kModelsFormatVersion;
+  json["kind"] = models.context_dependent ? "tied_triphones" : "phones";
+  json["channels"] = corpus.channels;
+  json["frame_period_s"] = corpus.frame_period_s;
+  json["min_segment_frames"] = min_segment_frames;
+  WriteFileAtomically(folder / "models.json", json.dump(1) + "\n");
+}
+
+struct LoadedModels {
+  PhasedModels models;
+  std::vector<std::string> channels;
+  double frame_period_s = 0.01;
+  int min_segment_frames = 3;
+  bool has_phasing = false;
+};
+
+LoadedModels LoadModels(const fs::path& folder) {
+  const fs::path index = folder / "models.json";
+  const nlohmann::json json = JsonValue::ParseFile(index);
+  const JsonValue root(json, index.string(), "");
+  if (root.Member("format").String() != kModelsFormat) {
+    throw Error(StrCat(index.string(), ": expected \"format\": \"", kModelsFormat, "\""));
+  }
+  root.Member("format_version").IntegerInRange(kModelsFormatVersion, kModelsFormatVersion);
+  LoadedModels loaded;
+  const std::string kind = root.Member("kind").String();
+  if (kind != "phones" && kind != "tied_triphones") {
+    throw Error(StrCat(index.string(), ": \"kind\": expected \"phones\" or \"tied_triphones\", got ", Quote(kind)));
+  }
+  loaded.models.context_dependent = kind == "tied_triphones";
+  const JsonValue channels = root.Member("channels");
+  for (size_t i = 0; i < channels.ArraySize(); ++i) loaded.channels.push_back(channels.Element(i).String());
+  loaded.frame_period_s = root.Member("frame_period_s").PositiveNumber();
+  loaded.min_segment_frames = static_cast<int>(root.Member("min_segment_frames").IntegerInRange(1, 1000));
+  loaded.models.set = ReadHtkMmf(folder / "cmp.mmf");
+  ReadHtkDurationMmf(folder / "dur.mmf", &loaded.models.set);
+  if (loaded.models.context_dependent) loaded.models.trees = ReadStateTyingTrees(folder / "trees.inf");
+  loaded.has_phasing = fs::exists(folder / "phasing_model.json");
+  if (loaded.has_phasing) loaded.models.phasing = PhasingModel::Load(folder / "phasing_model.json");
+  return loaded;
+}
+
+void CheckChannels(const LoadedModels& m, const LoadedCorpus& corpus) {
+  if (m.channels != corpus.channels) {
+    throw Error(StrCat("the models were trained on channels ", Join(m.channels, ", "), " but the corpus gives ",
+                       Join(corpus.channels, ", "), " (see --params and --keep-smile)"));
+  }
+}
+
+std::vector<TrainingUtterance> TrainingSet(const LoadedCorpus& corpus) {
+  std::vector<TrainingUtterance> train;
+  for (const CorpusUtterance* u : Select(corpus, "train")) train.push_back(u->data);
+  return train;
+}
+
+void RunTrain(const HmmFlags& f) {
+  const LoadedCorpus corpus = LoadCorpus(f);
+  PhasingTrainingOptions options = LoopOptions(f, corpus);
+  const std::vector<TrainingUtterance> train = TrainingSet(corpus);
+  std::vector<std::string> warnings;
+  const PhasedModels models = TrainOnBoundaries(train, options, &warnings);
+  for (const std::string& w : warnings) Say(f.common, "warning: " + w);
+  SaveModels(models, corpus, options.min_segment_frames, false, f.models);
+  Say(f.common, StrCat("train: ", train.size(), " utterances, ", models.set.models.size(), " models, ",
+                       models.set.states.size(), " states (", models.context_dependent ? "tied triphones" : "phones",
+                       ") on the acoustic boundaries -> ", f.models));
+}
+
+void RunPhase(const HmmFlags& f) {
+  const LoadedCorpus corpus = LoadCorpus(f);
+  PhasingTrainingOptions options = LoopOptions(f, corpus);
+  options.on_iteration = [&](const PhasingIteration& it, const PhasedModels&) {
+    char line[200];
+    std::snprintf(line, sizeof line,
+                  "phase: iteration %d: train RMSE %.5f (change %.2f %%), mean delay %+.1f ms, mean |delay| %.1f ms, "
+                  "%.2f s",
+                  it.iteration, it.train_rmse, 100 * it.relative_change, it.mean_delay_ms, it.mean_abs_delay_ms,
+                  it.seconds);
+    Say(f.common, line);
+  };
+  const std::vector<TrainingUtterance> train = TrainingSet(corpus);
+  const PhasingTrainingResult result = TrainPhasingModel(train, options);
+  for (const std::string& w : result.warnings) Say(f.common, "warning: " + w);
+  SaveModels(result.models, corpus, options.min_segment_frames, true, f.models);
+  std::string csv = "iteration,train_rmse,relative_change,mean_delay_ms,mean_abs_delay_ms,seconds\n";
+  for (const PhasingIteration& it : result.iterations) {
+    csv += StrCat(it.iteration, ",", it.train_rmse, ",", it.relative_change, ",", it.mean_delay_ms, ",",
+                  it.mean_abs_delay_ms, ",", it.seconds, "\n");
+  }
+  WriteFileAtomically(fs::path(f.models) / "phasing_iterations.csv", csv);
+  Say(f.common, StrCat("phase: ", train.size(), " utterances, ", result.iterations.size() - 1, " iterations",
+                       result.converged ? " (converged)" : "", " in ", FormatDouble(std::round(result.seconds * 100) / 100),
+                       " s -> ", f.models));
+}
+
+void RunAlign(const HmmFlags& f) {
+  if (f.out.empty()) throw Error("align: --out is required");
+  const LoadedCorpus corpus = LoadCorpus(f);
+  const LoadedModels m = LoadModels(f.models);
+  CheckChannels(m, corpus);
+  std::vector<TrainingUtterance> data;
+  const std::vector<const CorpusUtterance*> selected = Select(corpus, f.set);
+  PhasedModels models = m.models;
+  std::vector<std::vector<LabelledSegment>> labels;
+  for (const CorpusUtterance* u : selected) labels.push_back(u->data.segments);
+  AddModelsForLabels(labels, &models);
+  for (const CorpusUtterance* u : selected) {
+    TrainingUtterance d = u->data;
+    if (models.context_dependent) d.segments = WithTriphoneContext(d.segments);
+    data.push_back(std::move(d));
+  }
+  const HmmEvaluator evaluator(models.set);
+  AlignmentOptions options;
+  options.num_threads = f.common.threads;
+  const AlignmentBatch batch = AlignUtterances(evaluator, data, AlignmentMode::kFree, options);
+  for (const std::string& w : batch.warnings) Say(f.common, "warning: " + w);
+  CreateFolders(f.out);
+  int written = 0;
+  for (size_t i = 0; i < selected.size(); ++i) {
+    if (!batch.alignments[i]) continue;
+    WriteTiers(AlignmentTiers(*batch.alignments[i], selected[i]->time_base), fs::path(f.out) / (data[i].id + ".TextGrid"));
+    ++written;
+  }
+  Say(f.common, StrCat("align: ", written, " of ", selected.size(), " ", f.set,
+                       " utterances aligned without constraints -> ", f.out, "/<id>.TextGrid (tiers phones, states)"));
+}
+
+void RunSynthesize(const HmmFlags& f) {
+  if (f.out.empty()) throw Error("synthesize: --out is required");
+  const LoadedCorpus corpus = LoadCorpus(f);
+  LoadedModels m = LoadModels(f.models);
+  CheckChannels(m, corpus);
+  const bool phased = m.has_phasing && !f.no_phasing;
+  const std::vector<const CorpusUtterance*> selected = Select(corpus, f.set);
+  std::vector<std::vector<LabelledSegment>> labels;
+  for (const CorpusUtterance* u : selected) labels.push_back(u->data.segments);
+  AddModelsForLabels(labels, &m.models);
+  CreateFolders(f.out);
+  for (const CorpusUtterance* u : selected) {
+    const SynthesisResult r = SynthesizePhased(u->data.id, u->data.segments, m.models, phased, m.frame_period_s,
+                                               m.min_segment_frames, DeltaWindows(), u->time_base, m.channels);
+    WriteTrajectoryBinary(r.parameters, fs::path(f.out) / (u->data.id + ".ftraj"));
+  }
+  Say(f.common, StrCat("synthesize: ", selected.size(), " ", f.set, " utterances from ",
+                       phased ? "acoustic labels + the phasing model's lags" : "the acoustic labels", " -> ", f.out,
+                       "/<id>.ftraj"));
+}
+
+void RunEvaluate(const HmmFlags& f) {
+  const LoadedCorpus corpus = LoadCorpus(f);
+  LoadedModels m = LoadModels(f.models);
+  CheckChannels(m, corpus);
+  const std::vector<const CorpusUtterance*> selected = Select(corpus, f.set);
+  std::vector<std::vector<LabelledSegment>> labels;
+  for (const CorpusUtterance* u : selected) labels.push_back(u->data.segments);
+  AddModelsForLabels(labels, &m.models);
+  std::vector<bool> modes = {false};
+  if (m.has_phasing && !f.no_phasing) modes.push_back(true);
+  for (const bool phased : modes) {
+    std::vector<double> sse;
+    int64_t frames = 0;
+    for (const CorpusUtterance* u : selected) {
+      const SynthesisResult r = SynthesizePhased(u->data.id, u->data.segments, m.models, phased, m.frame_period_s,
+                                                 m.min_segment_frames, DeltaWindows(), u->time_base, m.channels);
+      frames += AddSquaredErrors(u->data, r.parameters, &sse);
+    }
+    double total = 0;
+    std::string per_channel;
+    for (size_t c = 0; c < sse.size(); ++c) {
+      total += sse[c];
+      char text[64];
+      std::snprintf(text, sizeof text, "%s %.5f", m.channels[c].c_str(), std::sqrt(sse[c] / static_cast<double>(frames)));
+      per_channel += (c == 0 ? "" : ", ") + std::string(text);
+    }
+    char line[128];
+    std::snprintf(line, sizeof line, "evaluate: %s, %zu %s utterances, RMSE %.5f", phased ? "phased" : "acoustic",
+                  selected.size(), f.set.c_str(), std::sqrt(total / static_cast<double>(frames * sse.size())));
+    Say(f.common, std::string(line) + (f.common.verbose ? " (" + per_channel + ")" : ""));
+  }
+}
+
+void AddCorpusOptions(CLI::App* c, HmmFlags* f, bool training) {
+  c->add_option("CORPUS", f->corpus, "Corpus folder (corpus.json, labels/, params/)")->required();
+  c->add_option("--models", f->models, training ? "Model folder to write" : "Model folder to read")->required();
+  c->add_option("--params", f->params,
+                "Parameters: measured (params/<id>.ftraj, default) or ground_truth (ground_truth/params/)");
+  c->add_flag("--keep-smile", f->keep_smile, "Keep a 'smile' channel (non-speech; dropped by default)");
+  AddCommonOptions(c, &f->common, false);
+}
+
+void AddTrainingOptions(CLI::App* c, HmmFlags* f) {
+  c->add_flag("--ci", f->phones, "Context-independent phone models (default: tied triphones)");
+  c->add_option("--phone-set", f->phone_set,
+                "Phone classes for the tying questions and the lag back-off (default: the virtual speaker's)");
+  c->add_option("--mdl-factor", f->mdl_factor, "MDL threshold factor of state tying (default 1)");
+}
+
+}  // namespace
+
+void AddHmmCommands(CLI::App* app) {
+  {
+    auto f = std::make_shared<HmmFlags>();
+    CLI::App* c = app->add_subcommand("train", "Train HMMs on a corpus's acoustic boundaries (HInit, HRest, tying, HERest)");
+    AddCorpusOptions(c, f.get(), true);
+    AddTrainingOptions(c, f.get());
+    c->callback([f]() { RunTrain(*f); });
+  }
+  {
+    auto f = std::make_shared<HmmFlags>();
+    CLI::App* c = app->add_subcommand(
+        "phase", "The phasing-model loop: train, align freely, estimate lags, retrain on gestural boundaries");
+    AddCorpusOptions(c, f.get(), true);
+    AddTrainingOptions(c, f.get());
+    c->add_option("--iterations", f->iterations, "Phasing iterations (default 3)")->check(CLI::Range(0, 100));
+    c->add_option("--boundaries", f->boundaries,
+                  "Gestural boundaries to retrain on: lags (acoustic + predicted lag, default) or alignment");
+    c->callback([f]() { RunPhase(*f); });
+  }
+  {
+    auto f = std::make_shared<HmmFlags>();
+    CLI::App* c = app->add_subcommand("align", "Align a corpus's phone sequences without boundary constraints");
+    AddCorpusOptions(c, f.get(), false);
+    c->add_option("--out", f->out, "Folder for <id>.TextGrid (tiers phones and states)")->required();
+    c->add_option("--set", f->set, "Utterances: train, test (default) or all");
+    c->callback([f]() { RunAlign(*f); });
+  }
+  {
+    auto f = std::make_shared<HmmFlags>();
+    CLI::App* c = app->add_subcommand(
+        "synthesize", "Generate trajectories from acoustic labels (+ the phasing model's lags when present)");
+    AddCorpusOptions(c, f.get(), false);
+    c->add_option("--out", f->out, "Folder for <id>.ftraj")->required();
+    c->add_option("--set", f->set, "Utterances: train, test (default) or all");
+    c->add_flag("--no-phasing", f->no_phasing, "Ignore the phasing model: synthesise on the acoustic boundaries");
+    c->callback([f]() { RunSynthesize(*f); });
+  }
+  {
+    auto f = std::make_shared<HmmFlags>();
+    CLI::App* c = app->add_subcommand("evaluate", "RMSE of synthesis against a corpus's trajectories, acoustic and phased");
+    AddCorpusOptions(c, f.get(), false);
+    c->add_option("--set", f->set, "Utterances: train, test (default) or all");
+    c->add_flag("--no-phasing", f->no_phasing, "Only the acoustic boundaries");
+    c->callback([f]() { RunEvaluate(*f); });
+  }
+}
+
+}  // namespace facework
