@@ -32,11 +32,6 @@ using namespace facework;
 
 namespace {
 
-Rigid3d PoseAt(const Trajectory& t, int64_t f) {
-  return Rigid3d(Eigen::Quaterniond(t.value(f, 0), t.value(f, 1), t.value(f, 2), t.value(f, 3)).normalized(),
-                 Eigen::Vector3d(t.value(f, 4), t.value(f, 5), t.value(f, 6)));
-}
-
 void Report(const char* name, const HeadPoseTrack& track, const MarkerSet& beads, const Trajectory& truth_pose,
             const Trajectory& truth_world) {
   // The world gauge: all measured rigid beads onto the truth.
@@ -58,7 +53,7 @@ void Report(const char* name, const HeadPoseTrack& track, const MarkerSet& beads
   Eigen::Quaterniond first = Eigen::Quaterniond::Identity();
   for (int64_t f = 0; f < beads.num_frames(); ++f) {
     if (!track.world_from_head[f]) continue;
-    const Rigid3d offset = (gt_from_est * *track.world_from_head[f]).Inverse() * PoseAt(truth_pose, f);
+    const Rigid3d offset = (gt_from_est * *track.world_from_head[f]).Inverse() * *PoseInTrajectory(truth_pose, f);
     if (n == 0) first = offset.rotation;
     const Eigen::Quaterniond q =
         offset.rotation.dot(first) < 0 ? Eigen::Quaterniond(-offset.rotation.coeffs()) : offset.rotation;
@@ -71,7 +66,7 @@ void Report(const char* name, const HeadPoseTrack& track, const MarkerSet& beads
   for (int64_t f = 0; f < beads.num_frames(); ++f) {
     if (!track.world_from_head[f]) continue;
     const Rigid3d ours = gt_from_est * *track.world_from_head[f] * head_offset;
-    const Rigid3d truth = PoseAt(truth_pose, f);
+    const Rigid3d truth = *PoseInTrajectory(truth_pose, f);
     rotation_deg.push_back(ours.rotation.angularDistance(truth.rotation) * 180.0 / M_PI);
     translation_mm.push_back(1000.0 * (ours.translation - truth.translation).norm());
   }

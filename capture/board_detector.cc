@@ -113,6 +113,15 @@ std::optional<Eigen::Vector2d> RefineCharucoCorner(const cv::Mat& gx, const cv::
       const double along_v = std::min((strip_u - std::abs(d.x())) * px_per_m_u, (reach_v - std::abs(d.y())) * px_per_m_v);
       return std::clamp(std::max(along_u, along_v), 0.0, 1.0);
     };
+    // The region is made point-symmetric about p (q counts only if its
+    // mirror 2p - q is in the cross too): an X-junction is symmetric under
+    // that reflection whatever the tone curve and blur, so the solution is
+    // unbiased even where the edges' profiles are not (a gamma-encoded
+    // image), and perspective's unequal arms cannot tip it.
+    const auto symmetric_weight = [&](const Eigen::Vector2d& q) {
+      return std::min(cross_weight(Apply(board_from_image, q) - corner_in_board),
+                      cross_weight(Apply(board_from_image, 2 * p - q) - corner_in_board));
+    };
     Eigen::Matrix2d a = Eigen::Matrix2d::Zero();
     Eigen::Vector2d b = Eigen::Vector2d::Zero();
     for (int y = iy0; y <= iy1; ++y) {
@@ -120,14 +129,7 @@ std::optional<Eigen::Vector2d> RefineCharucoCorner(const cv::Mat& gx, const cv::
       const float* row_y = gy.ptr<float>(y);
       for (int x = ix0; x <= ix1; ++x) {
         const Eigen::Vector2d q(x, y);
-        // The region is made point-symmetric about p (q counts only if its
-        // mirror 2p - q is in the cross too): an X-junction is symmetric
-        // under that reflection whatever the tone curve and blur, so the
-        // solution is unbiased even where the edges' profiles are not
-        // (a gamma-encoded image), and perspective's unequal arms cannot
-        // tip it.
-        const double w = std::min(cross_weight(Apply(board_from_image, q) - corner_in_board),
-                                  cross_weight(Apply(board_from_image, 2 * p - q) - corner_in_board));
+        const double w = symmetric_weight(q);
         if (w <= 0) continue;
         const Eigen::Vector2d g(row_x[x], row_y[x]);
         const Eigen::Matrix2d ggt = w * g * g.transpose();
@@ -152,8 +154,7 @@ std::optional<Eigen::Vector2d> RefineCharucoCorner(const cv::Mat& gx, const cv::
         const float* row_y = gy.ptr<float>(y);
         for (int x = ix0; x <= ix1; ++x) {
           const Eigen::Vector2d q(x, y);
-          const double w = std::min(cross_weight(Apply(board_from_image, q) - corner_in_board),
-                                    cross_weight(Apply(board_from_image, 2 * p - q) - corner_in_board));
+          const double w = symmetric_weight(q);
           if (w <= 0) continue;
           const double r = Eigen::Vector2d(row_x[x], row_y[x]).dot(q - p);
           sum_r2 += w * r * r;

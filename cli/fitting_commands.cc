@@ -49,26 +49,6 @@ TriangleMesh GenericMesh(const std::string& path) {
   return ReadObj(path);
 }
 
-Trajectory PoseTrajectory(const HeadPoseTrack& pose, const TimeBase& time_base) {
-  Trajectory t(time_base, {"qw", "qx", "qy", "qz", "tx", "ty", "tz", "rms_m", "beads_used"},
-               static_cast<int64_t>(pose.world_from_head.size()));
-  for (size_t f = 0; f < pose.world_from_head.size(); ++f) {
-    if (!pose.world_from_head[f]) continue;
-    const Rigid3d& p = *pose.world_from_head[f];
-    const double v[9] = {p.rotation.w(),    p.rotation.x(),    p.rotation.y(), p.rotation.z(),
-                         p.translation.x(), p.translation.y(), p.translation.z(), pose.rms_m[f],
-                         static_cast<double>(pose.beads_used[f])};
-    for (int c = 0; c < 9; ++c) t.Set(static_cast<int64_t>(f), c, v[c]);
-  }
-  return t;
-}
-
-std::optional<Rigid3d> PoseAt(const Trajectory& t, int64_t f) {
-  if (f >= t.num_frames() || !t.IsValid(f, 0)) return std::nullopt;
-  return Rigid3d(Eigen::Quaterniond(t.value(f, 0), t.value(f, 1), t.value(f, 2), t.value(f, 3)).normalized(),
-                 Eigen::Vector3d(t.value(f, 4), t.value(f, 5), t.value(f, 6)));
-}
-
 // The neutral frame of the fit: among the frames with the most beads, the
 // one nearest the mean shape of those beads over the frames where they are.
 int64_t NeutralFrame(const MarkerSet& in_head) {
@@ -113,7 +93,7 @@ void RunFit(const CommonOptions& options, const FitFlags& flags) {
     nominal.push_back(b.nominal_m);
   }
   const HeadPoseTrack pose = EstimateHeadPose(measured, rigid, HeadPoseOptions{});
-  WriteTrajectoryBinary(PoseTrajectory(pose, measured.positions.time_base()), out / "head_pose.ftraj");
+  WriteTrajectoryBinary(HeadPoseTrajectory(pose, measured.positions.time_base()), out / "head_pose.ftraj");
   const MarkerSet in_head = ToHeadFrame(filled, pose);
   WriteMarkerSetBinary(in_head, out / "beads_head");
 
@@ -223,7 +203,7 @@ void RunAnalyze(const CommonOptions& options, const AnalyzeFlags& flags) {
   const Eigen::MatrixXd start_params = FitParametersToBeads(model, in_head);
   std::vector<ModelStart> starts;
   for (int64_t f = 0; f < in_head.num_frames() && starts.empty(); ++f) {
-    const std::optional<Rigid3d> p = PoseAt(pose, f);
+    const std::optional<Rigid3d> p = PoseInTrajectory(pose, f);
     if (p && start_params.row(f).allFinite()) starts.push_back({f, *p, start_params.row(f).transpose()});
   }
   if (starts.empty()) throw Error(StrCat((out / "head_pose.ftraj").string(), ": no frame with a head pose to start from"));

@@ -174,4 +174,25 @@ MarkerSet ToHeadFrame(const MarkerSet& beads, const HeadPoseTrack& pose) {
   return out;
 }
 
+Trajectory HeadPoseTrajectory(const HeadPoseTrack& pose, const TimeBase& time_base) {
+  Trajectory t(time_base, {"qw", "qx", "qy", "qz", "tx", "ty", "tz", "rms_m", "beads_used"},
+               static_cast<int64_t>(pose.world_from_head.size()));
+  for (size_t f = 0; f < pose.world_from_head.size(); ++f) {
+    if (!pose.world_from_head[f]) continue;
+    const Rigid3d& p = *pose.world_from_head[f];
+    const double v[9] = {p.rotation.w(),    p.rotation.x(),    p.rotation.y(), p.rotation.z(),
+                         p.translation.x(), p.translation.y(), p.translation.z(), pose.rms_m[f],
+                         static_cast<double>(pose.beads_used[f])};
+    for (int c = 0; c < 9; ++c) t.Set(static_cast<int64_t>(f), c, v[c]);
+  }
+  return t;
+}
+
+std::optional<Rigid3d> PoseInTrajectory(const Trajectory& t, int64_t f) {
+  FACEWORK_CHECK_GE(t.num_channels(), 7);
+  if (f < 0 || f >= t.num_frames() || !t.IsValid(f, 0)) return std::nullopt;
+  return Rigid3d(Eigen::Quaterniond(t.value(f, 0), t.value(f, 1), t.value(f, 2), t.value(f, 3)).normalized(),
+                 Eigen::Vector3d(t.value(f, 4), t.value(f, 5), t.value(f, 6)));
+}
+
 }  // namespace facework

@@ -7,6 +7,8 @@
 
 #include "capture/marker_set.h"
 #include "core/rigid3.h"
+#include "core/time_base.h"
+#include "core/trajectory.h"
 
 namespace facework {
 
@@ -51,6 +53,17 @@ HeadPoseTrack EstimateHeadPose(const MarkerSet& beads, const std::vector<int>& r
 // Every marker in the head frame: x_head = world_from_head^-1 x_world. Samples
 // of flagged frames become gaps; filled flags are kept.
 MarkerSet ToHeadFrame(const MarkerSet& beads, const HeadPoseTrack& pose);
+
+// The pose track as a trajectory (the layout of the virtual speaker's
+// ground_truth/head_pose.ftraj plus quality): channels qw qx qy qz (the
+// world_from_head rotation), tx ty tz [m], rms_m and beads_used; flagged
+// frames invalid.
+Trajectory HeadPoseTrajectory(const HeadPoseTrack& pose, const TimeBase& time_base);
+
+// world_from_head at a frame of a trajectory whose first seven channels are
+// qw qx qy qz tx ty tz (quaternion normalised), or nullopt when the frame is
+// out of range or invalid.
+std::optional<Rigid3d> PoseInTrajectory(const Trajectory& trajectory, int64_t frame);
 
 }  // namespace facework
 

@@ -297,6 +297,32 @@ TrainingSummary SegmentStage(const std::string& stage, bool viterbi, const std::
   return summary;
 }
 
+// One utterance's embedded E-step (forward-backward over its whole label
+// sequence, each model within `window` frames of its labels; < 0: free), as
+// ReestimateEmbedded and AccumulateEmbedded share it. Skipped utterances and
+// those with no state path give false (the latter noted in `skips`, an
+// Error when it is the only utterance); otherwise *stats holds its
+// statistics.
+bool EmbeddedEStep(const HmmEvaluator& evaluator, const std::vector<TrainingUtterance>& utterances,
+                   const std::vector<std::vector<int>>& models, int window, size_t u, SkipLog* skips,
+                   HmmStatistics* stats) {
+  if (!skips->message(u).empty()) return false;
+  const TrainingUtterance& utt = utterances[u];
+  HmmStatistics local;
+  const double log_p = evaluator.ForwardBackward(utt.features, utt.valid, 0, utt.num_frames(),
+                                                 UtteranceOccurrences(utt, models[u], window), &local);
+  if (!std::isfinite(log_p)) {
+    const std::string message = StrCat("utterance ", Quote(utt.id), ": no state path keeps every model within ",
+                                       window, " frames of its labels");
+    if (utterances.size() == 1) throw Error(message);
+    skips->Note(u, message + ", skipped");
+    return false;
+  }
+  local.num_utterances = 1;
+  *stats = std::move(local);
+  return true;
+}
+
 }  // namespace
 
 void HmmTrainingOptions::Check() const {
@@ -416,21 +442,7 @@ TrainingSummary ReestimateEmbedded(const std::vector<TrainingUtterance>& utteran
   FailIfAlone(utterances, skips);
   const int window = options.window_frames;
   auto e_step = [&](const HmmEvaluator& evaluator, size_t u, int, HmmStatistics* stats) -> int64_t {
-    if (!skips.message(u).empty()) return 0;
-    const TrainingUtterance& utt = utterances[u];
-    HmmStatistics local;
-    const double log_p = evaluator.ForwardBackward(utt.features, utt.valid, 0, utt.num_frames(),
-                                                   UtteranceOccurrences(utt, models[u], window), &local);
-    if (!std::isfinite(log_p)) {
-      const std::string message = StrCat("utterance ", Quote(utt.id), ": no state path keeps every model within ",
-                                         window, " frames of its labels");
-      if (utterances.size() == 1) throw Error(message);
-      skips.Note(u, message + ", skipped");
-      return 0;
-    }
-    local.num_utterances = 1;
-    *stats = std::move(local);
-    return 1;
+    return EmbeddedEStep(evaluator, utterances, models, window, u, &skips, stats) ? 1 : 0;
   };
   TrainingSummary summary;
   RunIterations("embedded", utterances, options, floor, e_step, &result, &summary);
@@ -453,20 +465,7 @@ HmmStatistics AccumulateEmbedded(const std::vector<TrainingUtterance>& utterance
   const int window = options.window_frames;
   HmmStatistics total = Accumulate(utterances.size(), options, "embedded statistics", [&](size_t u,
                                                                                           HmmStatistics* stats) {
-    if (!skips.message(u).empty()) return;
-    const TrainingUtterance& utt = utterances[u];
-    HmmStatistics local;
-    const double log_p = evaluator.ForwardBackward(utt.features, utt.valid, 0, utt.num_frames(),
-                                                   UtteranceOccurrences(utt, models[u], window), &local);
-    if (!std::isfinite(log_p)) {
-      const std::string message = StrCat("utterance ", Quote(utt.id), ": no state path keeps every model within ",
-                                         window, " frames of its labels");
-      if (utterances.size() == 1) throw Error(message);
-      skips.Note(u, message + ", skipped");
-      return;
-    }
-    local.num_utterances = 1;
-    *stats = std::move(local);
+    EmbeddedEStep(evaluator, utterances, models, window, u, &skips, stats);
   });
   if (total.num_utterances == 0) {
     throw Error("HMM statistics: no utterance could be used: every one is shorter than its states or has no state path");
