@@ -11,6 +11,8 @@
 //   bench_calibration_eval [--session DIR] [--stereo-dir DIR] [--bad-view-ratio R (0: off)]
 //                          [--worst-views N (list the N views of largest corner bias)]
 //                          [--unweighted (corners not weighted by the detector's covariance)]
+//                          [--outlier-px PX] [--huber-px PX] [--max-obliquity DEG] (RigCalibrationOptions)
+//                          [--oracle-noise PX (noise per axis added to the true corners, default 0.04)]
 #include <Eigen/SVD>
 #include <cmath>
 #include <cstdio>
@@ -67,11 +69,18 @@ Errors Worst(const Calibration& est, const Calibration& gt, bool print, const ch
 
 const char* Verdict(double value, double target) { return value <= target ? "pass" : "FAIL"; }
 
-// The detections replaced by the true corner projections plus 0.15 px of
-// noise: what the calibration would give with a near-perfect detector, to
-// tell detection errors from the geometry of the views.
+// The detections replaced by the true corner projections plus isotropic
+// Gaussian noise of noise_px per axis (and weighted alike): what the
+// calibration would give with an unbiased detector of that noise, to tell
+// detection errors from the geometry of the views.
+Rigid3d TrueWorldFromBoard(const nlohmann::json& poses, int view_index) {
+  const auto& r = poses["poses"][view_index]["world_from_board"]["rotation_wxyz"];
+  const auto& t = poses["poses"][view_index]["world_from_board"]["translation_m"];
+  return Rigid3d(Eigen::Quaterniond(r[0], r[1], r[2], r[3]), Eigen::Vector3d(t[0], t[1], t[2]));
+}
+
 std::vector<CameraViews> OracleViews(const std::vector<CameraViews>& detected, const fs::path& session_dir,
-                                     const BoardSpec& board, const Calibration& gt, double noise_px = 0.15) {
+                                     const BoardSpec& board, const Calibration& gt, double noise_px) {
   const nlohmann::json poses = JsonValue::ParseFile(session_dir / "ground_truth" / "board_poses.json");
   const std::vector<Eigen::Vector3d> corners = BoardCorners(board);
   Rng rng(99);
@@ -79,9 +88,8 @@ std::vector<CameraViews> OracleViews(const std::vector<CameraViews>& detected, c
   for (CameraViews& c : out) {
     const Camera& camera = gt.Find(c.camera_id)->camera;
     for (BoardObservation& o : c.observations) {
-      const auto& r = poses["poses"][o.view_index]["world_from_board"]["rotation_wxyz"];
-      const auto& t = poses["poses"][o.view_index]["world_from_board"]["translation_m"];
-      const Rigid3d world_from_board(Eigen::Quaterniond(r[0], r[1], r[2], r[3]), Eigen::Vector3d(t[0], t[1], t[2]));
+      o.corner_covariances_px2.clear();
+      const Rigid3d world_from_board = TrueWorldFromBoard(poses, o.view_index);
       for (size_t k = 0; k < o.size(); ++k) {
         o.corners_px[k] = *camera.Project(world_from_board * corners[o.corner_ids[k]]) +
                           noise_px * Eigen::Vector2d(rng.Normal(), rng.Normal());
@@ -98,7 +106,7 @@ std::vector<CameraViews> OracleViews(const std::vector<CameraViews>& detected, c
 // the spread of the corners about it, and the board's scale in the image (the
 // smallest distance between neighbouring true corners).
 void PrintCornerAccuracy(const std::vector<CameraViews>& detected, const std::vector<CameraViews>& truth,
-                         const BoardSpec& board, int num_worst) {
+                         const BoardSpec& board, const Calibration& gt, const nlohmann::json& poses, int num_worst) {
   struct ViewError {
     double bias_px;
     std::string line;
@@ -136,12 +144,21 @@ void PrintCornerAccuracy(const std::vector<CameraViews>& detected, const std::ve
         }
       }
       biases.push_back(mean.norm());
+      // The board's obliquity: the angle between its normal and the ray
+      // from the camera to its centre.
+      const Rigid3d world_from_board = TrueWorldFromBoard(poses, d.view_index);
+      const Eigen::Vector3d centre =
+          world_from_board * Eigen::Vector3d(0.5 * board.squares_x * board.square_size_m,
+                                             0.5 * board.squares_y * board.square_size_m, 0);
+      const Eigen::Vector3d ray = (centre - gt.Find(detected[c].camera_id)->camera.Centre()).normalized();
+      const double obliquity =
+          std::acos(std::min(1.0, std::abs(ray.dot(world_from_board.rotation * Eigen::Vector3d::UnitZ())))) * 180 / M_PI;
       char line[256];
       std::snprintf(line, sizeof(line),
                     "    %s %s: %2zu corners, bias %.3f px (%+.3f, %+.3f), spread %.3f px, max %.3f px, "
-                    "min step %.1f px",
+                    "min step %.1f px, obliquity %.0f deg",
                     detected[c].camera_id.c_str(), d.view.c_str(), d.size(), mean.norm(), mean.x(), mean.y(),
-                    std::sqrt(spread), max_error, min_step);
+                    std::sqrt(spread), max_error, min_step, obliquity);
       views.push_back({mean.norm(), line});
     }
   }
@@ -160,25 +177,26 @@ void PrintCornerAccuracy(const std::vector<CameraViews>& detected, const std::ve
   for (int i = 0; i < num_worst && i < static_cast<int>(views.size()); ++i) std::printf("%s\n", views[i].line.c_str());
 }
 
-void Synthetic(const fs::path& session_dir, double bad_view_ratio, bool use_corner_covariances, int num_worst_views) {
+void Synthetic(const fs::path& session_dir, const RigCalibrationOptions& options, int num_worst_views,
+               double oracle_noise_px) {
   const Session session = LoadSession(session_dir);
   const Calibration gt = ReadCalibration(session_dir / "ground_truth" / "calibration.json");
-  RigCalibrationOptions options;
-  options.bad_view_ratio = bad_view_ratio;
-  options.use_corner_covariances = use_corner_covariances;
   const std::vector<CameraViews> detected = DetectSessionBoards(session, 0, NullJob());
   const RigCalibrationResult result = CalibrateRig(session.calibration.board, detected, options, NullJob());
   const RigCalibrationResult oracle = CalibrateRig(
-      session.calibration.board, OracleViews(detected, session_dir, session.calibration.board, gt, 0.15), options, NullJob());
-  std::printf("A. virtual speaker session %s: %d corners, %d outliers dropped (%d views whole), RMS %.4f px\n",
-              session_dir.string().c_str(), result.num_corners, result.num_outliers, result.num_dropped_views,
-              result.rms_px);
+      session.calibration.board, OracleViews(detected, session_dir, session.calibration.board, gt, oracle_noise_px), options, NullJob());
+  std::printf(
+      "A. virtual speaker session %s: %d corners, %d outliers dropped (%d views whole, %d of them too oblique), RMS "
+      "%.4f px\n",
+      session_dir.string().c_str(), result.num_corners, result.num_outliers,
+      result.num_dropped_views + result.num_oblique_views, result.num_oblique_views, result.rms_px);
   std::vector<CameraViews> exact = OracleViews(detected, session_dir, session.calibration.board, gt, 0.0);
-  PrintCornerAccuracy(detected, exact, session.calibration.board, num_worst_views);
+  PrintCornerAccuracy(detected, exact, session.calibration.board, gt,
+                      JsonValue::ParseFile(session_dir / "ground_truth" / "board_poses.json"), num_worst_views);
   const Errors base = Worst(result.initial, gt, true, "OpenCV");
   const Errors ours = Worst(result.calibration, gt, true, "ours(BA)");
   const Errors ideal = Worst(oracle.calibration, gt, false, "oracle");
-  std::printf("  %-28s %12s %10s %14s %8s %8s\n", "worst over cameras", "OpenCV init", "ours (BA)", "BA, true+0.15",
+  std::printf("  %-28s %12s %10s %14s %8s %8s\n", "worst over cameras", "OpenCV init", "ours (BA)", "BA, oracle",
               "target", "verdict");
   const auto row = [](const char* what, double b, double o, double i, double target) {
     std::printf("  %-28s %12.4f %10.4f %14.4f %8.2f %8s\n", what, b, o, i, target, Verdict(o, target));
@@ -187,8 +205,8 @@ void Synthetic(const fs::path& session_dir, double bad_view_ratio, bool use_corn
   row("principal point error [px]", base.principal_px, ours.principal_px, ideal.principal_px, 1.5);
   row("camera rotation error [deg]", base.rotation_deg, ours.rotation_deg, ideal.rotation_deg, 0.1);
   row("camera centre error [mm]", base.centre_mm, ours.centre_mm, ideal.centre_mm, 1.0);
-  std::printf("  (BA, true+0.15: the same views with the true corners plus 0.15 px noise, RMS %.3f px)\n",
-              oracle.rms_px);
+  std::printf("  (BA, oracle: the same views with the true corners plus %.3f px noise per axis, RMS %.3f px)\n",
+              oracle_noise_px, oracle.rms_px);
 }
 
 void Stereo(const fs::path& dir) {
@@ -201,6 +219,7 @@ void Stereo(const fs::path& dir) {
   const OpenCvStereoResult opencv = StereoCalibrateWithOpenCv(board, *views);
   RigCalibrationOptions options;
   options.outlier_px = 1e9;  // ours on the same corners, keeping them all
+  options.max_obliquity_deg = 90;
   const RigCalibrationResult ours = CalibrateRig(board, *views, options, NullJob());
   std::printf(
       "B. OpenCV stereo set (%zu pairs, %zu corners each): RMS  OpenCV stereoCalibrate %.5f px, ours %.5f px, "
@@ -229,28 +248,33 @@ void Stereo(const fs::path& dir) {
 int main(int argc, char** argv) {
   fs::path session;
   fs::path stereo = OpenCvStereoDir();
-  double bad_view_ratio = RigCalibrationOptions{}.bad_view_ratio;
+  RigCalibrationOptions options;
   int num_worst_views = 0;
-  bool use_corner_covariances = RigCalibrationOptions{}.use_corner_covariances;
+  // About our detector's error: median corner error 0.044 px = 1.18 sigma.
+  double oracle_noise_px = 0.04;
   for (int i = 1; i < argc; ++i) {
-    if (std::string(argv[i]) == "--unweighted") use_corner_covariances = false;
+    if (std::string(argv[i]) == "--unweighted") options.use_corner_covariances = false;
   }
   for (int i = 1; i + 1 < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--session") session = argv[++i];
     if (a == "--stereo-dir") stereo = argv[++i];
-    if (a == "--bad-view-ratio") bad_view_ratio = std::stod(argv[++i]);
+    if (a == "--bad-view-ratio") options.bad_view_ratio = std::stod(argv[++i]);
+    if (a == "--outlier-px") options.outlier_px = std::stod(argv[++i]);
+    if (a == "--huber-px") options.huber_px = std::stod(argv[++i]);
+    if (a == "--max-obliquity") options.max_obliquity_deg = std::stod(argv[++i]);
     if (a == "--worst-views") num_worst_views = std::stoi(argv[++i]);
+    if (a == "--oracle-noise") oracle_noise_px = std::stod(argv[++i]);
   }
   try {
     if (session.empty()) {
       session = fs::temp_directory_path() / "facework_calibration_eval";
       fs::remove_all(session);
-      SessionSynthOptions options;
-      options.num_utterances = 1;
-      GenerateSession(session, options, NullJob());
+      SessionSynthOptions synth;
+      synth.num_utterances = 1;
+      GenerateSession(session, synth, NullJob());
     }
-    Synthetic(session, bad_view_ratio, use_corner_covariances, num_worst_views);
+    Synthetic(session, options, num_worst_views, oracle_noise_px);
     Stereo(stereo);
   } catch (const Error& e) {
     std::fprintf(stderr, "bench_calibration_eval: %s\n", e.what());

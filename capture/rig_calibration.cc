@@ -88,6 +88,9 @@ void RigCalibrationOptions::Check() const {
   if (!(bad_view_ratio == 0 || bad_view_ratio >= 1) || !(bad_view_floor_px >= 0)) {
     throw Error("calibration: bad_view_ratio must be 0 (off) or >= 1, and bad_view_floor_px >= 0");
   }
+  if (!(max_obliquity_deg > 0 && max_obliquity_deg <= 90)) {
+    throw Error(StrCat("calibration: max obliquity must be in (0, 90] degrees, got ", max_obliquity_deg));
+  }
 }
 
 RigCalibrationResult CalibrateRig(const BoardSpec& board, const std::vector<CameraViews>& cameras,
@@ -324,6 +327,33 @@ RigCalibrationResult CalibrateRig(const BoardSpec& board, const std::vector<Came
   const double robust_scale = norms.empty() ? 0.0 : 1.4826 * norms[norms.size() / 2];
   const double threshold = std::max(options.outlier_px, 4.0 * robust_scale);
   for (size_t i = 0; i < residuals.size(); ++i) inlier[i] = residual_norm(i) <= threshold;
+  if (options.max_obliquity_deg < 90) {
+    const Eigen::Vector3d board_centre(0.5 * board.squares_x * board.square_size_m,
+                                       0.5 * board.squares_y * board.square_size_m, 0.0);
+    std::vector<std::set<std::pair<double, int>>> oblique_views(num_cameras);
+    std::vector<std::set<int>> views_used(num_cameras);
+    for (const Residual& r : residuals) {
+      if (!views_used[r.camera].insert(r.view).second) continue;
+      const Rigid3d camera_from_board = camera_poses[r.camera].ToRigid() * board_poses[r.view].ToRigid();
+      const Eigen::Vector3d ray = (camera_from_board * board_centre).normalized();
+      const double cosine = std::abs(ray.dot(camera_from_board.rotation * Eigen::Vector3d::UnitZ()));
+      const double obliquity_deg = std::acos(std::min(1.0, cosine)) * 180.0 / M_PI;
+      if (obliquity_deg > options.max_obliquity_deg) oblique_views[r.camera].emplace(obliquity_deg, r.view);
+    }
+    std::set<std::pair<int, int>> dropped;
+    for (int c = 0; c < num_cameras; ++c) {
+      size_t kept = views_used[c].size();
+      for (auto it = oblique_views[c].rbegin(); it != oblique_views[c].rend(); ++it) {
+        if (static_cast<int>(kept) <= options.min_views_per_camera) break;
+        dropped.insert({c, it->second});
+        --kept;
+      }
+    }
+    for (size_t i = 0; i < residuals.size(); ++i) {
+      if (dropped.count({residuals[i].camera, residuals[i].view})) inlier[i] = false;
+    }
+    result.num_oblique_views = static_cast<int>(dropped.size());
+  }
   if (options.bad_view_ratio > 0) {
     // Per camera and view: the RMS of the inliers; views far above the
     // camera's median are dropped, worst first, while enough remain.

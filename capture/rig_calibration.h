@@ -39,6 +39,13 @@ struct RigCalibrationOptions {
   // on two sample sessions (docs/RESULTS.md).
   double bad_view_ratio = 2.0;
   double bad_view_floor_px = 0.3;
+  // A camera's view where the board (as the robust adjustment places it) is
+  // more oblique than this, the angle between its normal and the ray to its
+  // centre, is dropped whole: foreshortened corners are located worst, and
+  // their errors lean together across the view (docs/RESULTS.md). The most
+  // oblique go first; a camera keeps at least min_views_per_camera views.
+  // 90 disables.
+  double max_obliquity_deg = 60.0;
   // Weight each corner by the covariance its detector estimated
   // (BoardObservation::corner_covariances_px2; views without one keep
   // weight 1), scaled so that a corner of median precision has weight 1. The
@@ -60,6 +67,7 @@ struct RigCalibrationResult {
   int num_corners = 0;          // corner observations used
   int num_outliers = 0;         // dropped after the robust pass (with the dropped views' corners)
   int num_dropped_views = 0;    // camera views dropped whole (bad_view_ratio)
+  int num_oblique_views = 0;    // camera views dropped whole (max_obliquity_deg)
   // Before the bundle adjustment: OpenCV's per-camera calibrateCamera and
   // the extrinsics chained through shared views (the baseline).
   Calibration initial;

@@ -23,8 +23,9 @@ void RunCalibrate(const CommonOptions& options) {
   const std::filesystem::path path = OutputDir(options, session) / "calibration.json";
   WriteCalibration(result.calibration, path);
   Say(options, StrCat("calibrate: ", result.calibration.cameras.size(), " cameras, ", result.num_corners,
-                      " corners (", result.num_outliers, " outliers dropped, ", result.num_dropped_views,
-                      " views dropped whole), RMS ", result.rms_px,
+                      " corners (", result.num_outliers, " outliers dropped; views dropped whole: ",
+                      result.num_dropped_views, " off together, ", result.num_oblique_views,
+                      " too oblique), RMS ", result.rms_px,
                       " px; world = camera ", result.reference_camera, " -> ", path.string()));
   for (const CameraCalibration& c : result.calibration.cameras) {
     Say(options, StrCat("  ", c.camera.id, ": RMS ", *c.rms_px, " px over ", c.views.size(), " views, f = ",

@@ -20,7 +20,7 @@ struct SessionSynthOptions {
   uint64_t seed = 1;              // everything is deterministic from it
   BeadLayoutOptions beads;        // 125 + 6 beads of 3 mm
   UtteranceOptions utterance;     // phone strings and timing
-  int board_poses = 20;           // calibration views
+  int board_poses = 60;           // calibration views
   // How frames are stored: "jpg" (a JPEG image sequence per camera, quality
   // 95, lossy as many real rigs record), "png" (lossless image sequence,
   // large), "mjpg" (OpenCV's own Motion-JPEG AVI writer, which writes a few

@@ -1,5 +1,7 @@
 #include "capture/rig_calibration.h"
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 
 #include <gtest/gtest.h>
@@ -41,6 +43,16 @@ std::vector<CameraViews> Observe(const std::vector<Camera>& cameras, const std::
     out.push_back(views);
   }
   return out;
+}
+
+// The largest principal point error over the cameras [px].
+double WorstPrincipalPointErrorPx(const RigCalibrationResult& r, const std::vector<Camera>& truth) {
+  double worst = 0;
+  for (size_t c = 0; c < truth.size(); ++c) {
+    const CameraIntrinsics& e = r.calibration.cameras[c].camera.intrinsics;
+    worst = std::max(worst, std::hypot(e.cx() - truth[c].intrinsics.cx(), e.cy() - truth[c].intrinsics.cy()));
+  }
+  return worst;
 }
 
 TEST(CalibrateRig, RecoversASyntheticRig) {
@@ -105,22 +117,63 @@ TEST(CalibrateRig, WeightsCornersByTheirCovariance) {
       }
     }
   }
-  const auto worst_principal_px = [&](const RigCalibrationResult& r) {
-    double worst = 0;
-    for (size_t c = 0; c < truth.size(); ++c) {
-      const CameraIntrinsics& e = r.calibration.cameras[c].camera.intrinsics;
-      worst = std::max(worst, std::hypot(e.cx() - truth[c].intrinsics.cx(), e.cy() - truth[c].intrinsics.cy()));
-    }
-    return worst;
-  };
   RigCalibrationOptions options;
   const RigCalibrationResult weighted = CalibrateRig(board, views, options, NullJob());
   options.use_corner_covariances = false;
   const RigCalibrationResult unweighted = CalibrateRig(board, views, options, NullJob());
-  EXPECT_LT(worst_principal_px(weighted), worst_principal_px(unweighted));
-  EXPECT_LT(worst_principal_px(weighted), 3.0);
+  EXPECT_LT(WorstPrincipalPointErrorPx(weighted, truth), WorstPrincipalPointErrorPx(unweighted, truth));
+  EXPECT_LT(WorstPrincipalPointErrorPx(weighted, truth), 3.0);
   // rms_px stays the plain pixel RMS, which the weighting cannot lower.
   EXPECT_GE(weighted.rms_px, unweighted.rms_px - 1e-9);
+}
+
+// The angle between a board's normal and the ray from the camera to its centre.
+double ObliquityDeg(const Camera& camera, const Rigid3d& world_from_board, const BoardSpec& board) {
+  const Rigid3d camera_from_board = camera.CameraFromWorld() * world_from_board;
+  const Eigen::Vector3d centre(0.5 * board.squares_x * board.square_size_m, 0.5 * board.squares_y * board.square_size_m, 0);
+  const Eigen::Vector3d ray = (camera_from_board * centre).normalized();
+  return std::acos(std::abs(ray.dot(camera_from_board.rotation * Eigen::Vector3d::UnitZ()))) * 180 / M_PI;
+}
+
+// Views where the board is seen at a grazing angle, with corners that lean
+// together (as foreshortened corners do): they are dropped whole, the others
+// kept, and the calibration is better for it.
+TEST(CalibrateRig, DropsOverlyObliqueViews) {
+  const std::vector<Camera> truth = MakeCameraRig(CameraRigOptions{}, 5);
+  const BoardSpec board = DefaultCalibrationBoard();
+  const std::vector<Rigid3d> poses = MakeBoardPoses(board, 40, 6);
+  std::vector<CameraViews> views = Observe(truth, poses, board, 0.05, 7);
+  int oblique = 0;
+  for (size_t c = 0; c < views.size(); ++c) {
+    for (BoardObservation& o : views[c].observations) {
+      if (ObliquityDeg(truth[c], poses[o.view_index], board) <= 60) continue;
+      ++oblique;
+      for (Eigen::Vector2d& p : o.corners_px) p += Eigen::Vector2d(0.4, -0.25);
+    }
+  }
+  ASSERT_GE(oblique, 8);
+  RigCalibrationOptions options;
+  options.bad_view_ratio = 0;
+  const RigCalibrationResult filtered = CalibrateRig(board, views, options, NullJob());
+  options.max_obliquity_deg = 90;
+  const RigCalibrationResult all = CalibrateRig(board, views, options, NullJob());
+  EXPECT_EQ(all.num_oblique_views, 0);
+  // Near the threshold the estimated pose decides; away from it, the truth.
+  for (size_t c = 0; c < views.size(); ++c) {
+    const std::vector<ViewResidual>& kept = filtered.calibration.cameras[c].views;
+    for (const BoardObservation& o : views[c].observations) {
+      const double obliquity = ObliquityDeg(truth[c], poses[o.view_index], board);
+      const bool is_kept = std::any_of(kept.begin(), kept.end(), [&](const ViewResidual& v) { return v.view == o.view; });
+      if (obliquity > 61 || obliquity < 59) {
+        EXPECT_EQ(is_kept, obliquity < 59) << truth[c].id << " " << o.view << " at " << obliquity << " deg";
+      }
+    }
+  }
+  EXPECT_NEAR(filtered.num_oblique_views, oblique, 2);
+  EXPECT_LT(WorstPrincipalPointErrorPx(filtered, truth), 0.5 * WorstPrincipalPointErrorPx(all, truth));
+  RigCalibrationOptions bad;
+  bad.max_obliquity_deg = 0;
+  EXPECT_THROW(CalibrateRig(board, views, bad, NullJob()), Error);
 }
 
 TEST(CalibrateRig, InvalidInput) {
@@ -168,6 +221,7 @@ TEST(CalibrateRig, MatchesOpenCvOnItsStereoImages) {
   const OpenCvStereoResult opencv = StereoCalibrateWithOpenCv(OpenCvStereoBoard(), *views);
   RigCalibrationOptions options;
   options.outlier_px = 1e9;  // the same corners as OpenCV
+  options.max_obliquity_deg = 90;
   const RigCalibrationResult ours = CalibrateRig(OpenCvStereoBoard(), *views, options, NullJob());
   EXPECT_NEAR(ours.rms_px, opencv.rms_px, 0.01);
   EXPECT_EQ(ours.reference_camera, "left");
