@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "core/byte_io.h"
 #include "core/error.h"
 #include "core/strings.h"
 
@@ -18,29 +19,6 @@ template <typename T>
 void Put(std::ofstream& out, T value) {
   out.write(reinterpret_cast<const char*>(&value), sizeof(T));
 }
-
-// Reads fixed-size values from a byte buffer, naming the offset on failure.
-class Cursor {
- public:
-  Cursor(const std::string& bytes, const fs::path& path) : bytes_(bytes), path_(path) {}
-  template <typename T>
-  T Get(const char* what) {
-    if (offset_ + sizeof(T) > bytes_.size()) {
-      throw Error(StrCat(path_.string(), ": byte ", offset_, ": truncated; expected ", what));
-    }
-    T value;
-    std::memcpy(&value, bytes_.data() + offset_, sizeof(T));
-    offset_ += sizeof(T);
-    return value;
-  }
-  bool AtEnd() const { return offset_ == bytes_.size(); }
-  size_t offset() const { return offset_; }
-
- private:
-  const std::string& bytes_;
-  const fs::path& path_;
-  size_t offset_ = 0;
-};
 
 }  // namespace
 
@@ -90,32 +68,32 @@ CameraDetections ReadDetections(const fs::path& path) {
   if (bytes.size() < sizeof(kMagic) || std::memcmp(bytes.data(), kMagic, sizeof(kMagic)) != 0) {
     throw Error(StrCat(path.string(), ": byte 0: not a facework detection file (expected \"FWDET\" version 1)"));
   }
-  Cursor in(bytes, path);
-  for (size_t i = 0; i < sizeof(kMagic); ++i) in.Get<char>("the magic");
+  ByteReader in(bytes, path);
+  for (size_t i = 0; i < sizeof(kMagic); ++i) in.Read<char>("the magic");
   CameraDetections out;
-  out.num_colours = static_cast<int>(in.Get<uint32_t>("the number of colours"));
+  out.num_colours = static_cast<int>(in.Read<uint32_t>("the number of colours"));
   while (!in.AtEnd()) {
-    const size_t record = in.offset();
-    const int64_t frame = in.Get<int64_t>("a frame index");
+    const size_t record = in.pos();
+    const int64_t frame = in.Read<int64_t>("a frame index");
     if (frame < 0 || (!out.frames.empty() && frame <= out.frames.back())) {
       throw Error(StrCat(path.string(), ": byte ", record, ": frame ", frame, " after frame ",
                          out.frames.empty() ? -1 : out.frames.back(), "; expected increasing frame indices"));
     }
-    const uint32_t count = in.Get<uint32_t>("a detection count");
+    const uint32_t count = in.Read<uint32_t>("a detection count");
     constexpr size_t kRecordBytes = 2 * 8 + 4 + 3 * 4;
-    if (static_cast<uint64_t>(count) * kRecordBytes > bytes.size() - in.offset()) {
+    if (static_cast<uint64_t>(count) * kRecordBytes > bytes.size() - in.pos()) {
       throw Error(StrCat(path.string(), ": byte ", record, ": frame ", frame, " claims ", count,
                          " detections; the file ends before them"));
     }
     std::vector<BeadDetection> list(count);
     for (BeadDetection& d : list) {
-      const size_t at = in.offset();
-      d.centre_px.x() = in.Get<double>("u");
-      d.centre_px.y() = in.Get<double>("v");
-      d.colour = in.Get<int32_t>("a colour");
-      d.area_px = in.Get<float>("an area");
-      d.roundness = in.Get<float>("a roundness");
-      d.confidence = in.Get<float>("a confidence");
+      const size_t at = in.pos();
+      d.centre_px.x() = in.Read<double>("u");
+      d.centre_px.y() = in.Read<double>("v");
+      d.colour = in.Read<int32_t>("a colour");
+      d.area_px = in.Read<float>("an area");
+      d.roundness = in.Read<float>("a roundness");
+      d.confidence = in.Read<float>("a confidence");
       if (!d.centre_px.allFinite()) {
         throw Error(StrCat(path.string(), ": byte ", at, ": frame ", frame, ": a detection at a non-finite position"));
       }

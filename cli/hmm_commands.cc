@@ -3,10 +3,14 @@
 // `facework synth corpus` writes it; docs/virtual-speaker.md).
 //
 // A model folder (--models DIR) holds
-//   models.json          format "facework-hmm-models", format_version 1: kind
+//   models.json          format "facework-hmm-models", format_version 2: kind
 //                        (phones or tied triphones), channels, frame period,
-//                        minimum segment frames;
-//   cmp.mmf, dur.mmf     the HMMs and their state durations (HTK/HTS text MMFs);
+//                        minimum segment frames, storage (text or binary;
+//                        version 1 files are text);
+//   cmp.mmf, dur.mmf     text storage: the HMMs and their state durations
+//                        (HTK/HTS text MMFs, for exchange with HTK/HTS);
+//   models.fwhmm         binary storage (`--binary`): both in one exact file
+//                        (hmm/hmm_binary_io.h);
 //   trees.inf            the state-tying trees (triphones; HTS layout);
 //   phasing_model.json   the phasing model (after `facework phase`).
 #include <cmath>
@@ -24,6 +28,7 @@
 #include "core/strings.h"
 #include "core/trajectory_io.h"
 #include "hmm/decision_tree_io.h"
+#include "hmm/hmm_binary_io.h"
 #include "hmm/htk_mmf_io.h"
 #include "hmm/phasing_training.h"
 #include "samples/embedded_data.h"
@@ -36,7 +41,7 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr const char* kModelsFormat = "facework-hmm-models";
-constexpr int kModelsFormatVersion = 1;
+constexpr int kModelsFormatVersion = 2;
 
 struct HmmFlags {
   CommonOptions common;
@@ -50,6 +55,7 @@ struct HmmFlags {
   bool phones = false;              // --ci
   bool keep_smile = false;
   bool no_phasing = false;
+  bool binary = false;              // models.fwhmm instead of the text MMFs
   int iterations = 3;
   double mdl_factor = 1.0;
 };
@@ -159,10 +165,16 @@ PhasingTrainingOptions LoopOptions(const HmmFlags& f, const LoadedCorpus& corpus
 }
 
 void SaveModels(const PhasedModels& models, const LoadedCorpus& corpus, int min_segment_frames, bool with_phasing,
-                const fs::path& folder) {
+                bool binary, const fs::path& folder) {
   CreateFolders(folder);
-  WriteHtkMmf(models.set, folder / "cmp.mmf");
-  WriteHtkDurationMmf(models.set, folder / "dur.mmf");
+  // A folder switched between storages keeps no stale model files.
+  for (const char* name : {"cmp.mmf", "dur.mmf", "models.fwhmm"}) fs::remove(folder / name);
+  if (binary) {
+    WriteHmmModelSetBinary(models.set, folder / "models.fwhmm");
+  } else {
+    WriteHtkMmf(models.set, folder / "cmp.mmf");
+    WriteHtkDurationMmf(models.set, folder / "dur.mmf");
+  }
   if (models.context_dependent) WriteStateTyingTrees(models.trees, folder / "trees.inf");
   if (with_phasing) models.phasing.Save(folder / "phasing_model.json");
   nlohmann::json json;
@@ -172,6 +184,7 @@ void SaveModels(const PhasedModels& models, const LoadedCorpus& corpus, int min_
   json["channels"] = corpus.channels;
   json["frame_period_s"] = corpus.frame_period_s;
   json["min_segment_frames"] = min_segment_frames;
+  json["storage"] = binary ? "binary" : "text";
   WriteFileAtomically(folder / "models.json", json.dump(1) + "\n");
 }
 
@@ -190,7 +203,14 @@ LoadedModels LoadModels(const fs::path& folder) {
   if (root.Member("format").String() != kModelsFormat) {
     throw Error(StrCat(index.string(), ": expected \"format\": \"", kModelsFormat, "\""));
   }
-  root.Member("format_version").IntegerInRange(kModelsFormatVersion, kModelsFormatVersion);
+  const int64_t version = root.Member("format_version").IntegerInRange(1, kModelsFormatVersion);
+  std::string storage = "text";
+  if (version >= 2) {
+    storage = root.Member("storage").String();
+    if (storage != "text" && storage != "binary") {
+      throw Error(StrCat(index.string(), ": \"storage\": expected \"text\" or \"binary\", got ", Quote(storage)));
+    }
+  }
   LoadedModels loaded;
   const std::string kind = root.Member("kind").String();
   if (kind != "phones" && kind != "tied_triphones") {
@@ -201,8 +221,12 @@ LoadedModels LoadModels(const fs::path& folder) {
   for (size_t i = 0; i < channels.ArraySize(); ++i) loaded.channels.push_back(channels.Element(i).String());
   loaded.frame_period_s = root.Member("frame_period_s").PositiveNumber();
   loaded.min_segment_frames = static_cast<int>(root.Member("min_segment_frames").IntegerInRange(1, 1000));
-  loaded.models.set = ReadHtkMmf(folder / "cmp.mmf");
-  ReadHtkDurationMmf(folder / "dur.mmf", &loaded.models.set);
+  if (storage == "binary") {
+    loaded.models.set = ReadHmmModelSetBinary(folder / "models.fwhmm");
+  } else {
+    loaded.models.set = ReadHtkMmf(folder / "cmp.mmf");
+    ReadHtkDurationMmf(folder / "dur.mmf", &loaded.models.set);
+  }
   if (loaded.models.context_dependent) loaded.models.trees = ReadStateTyingTrees(folder / "trees.inf");
   loaded.has_phasing = fs::exists(folder / "phasing_model.json");
   if (loaded.has_phasing) loaded.models.phasing = PhasingModel::Load(folder / "phasing_model.json");
@@ -229,7 +253,7 @@ void RunTrain(const HmmFlags& f) {
   std::vector<std::string> warnings;
   const PhasedModels models = TrainOnBoundaries(train, options, &warnings);
   for (const std::string& w : warnings) Say(f.common, "warning: " + w);
-  SaveModels(models, corpus, options.min_segment_frames, false, f.models);
+  SaveModels(models, corpus, options.min_segment_frames, false, f.binary, f.models);
   Say(f.common, StrCat("train: ", train.size(), " utterances, ", models.set.models.size(), " models, ",
                        models.set.states.size(), " states (", models.context_dependent ? "tied triphones" : "phones",
                        ") on the acoustic boundaries -> ", f.models));
@@ -250,7 +274,7 @@ void RunPhase(const HmmFlags& f) {
   const std::vector<TrainingUtterance> train = TrainingSet(corpus);
   const PhasingTrainingResult result = TrainPhasingModel(train, options);
   for (const std::string& w : result.warnings) Say(f.common, "warning: " + w);
-  SaveModels(result.models, corpus, options.min_segment_frames, true, f.models);
+  SaveModels(result.models, corpus, options.min_segment_frames, true, f.binary, f.models);
   std::string csv = "iteration,train_rmse,relative_change,mean_delay_ms,mean_abs_delay_ms,seconds\n";
   for (const PhasingIteration& it : result.iterations) {
     csv += StrCat(it.iteration, ",", it.train_rmse, ",", it.relative_change, ",", it.mean_delay_ms, ",",
@@ -362,6 +386,8 @@ void AddTrainingOptions(CLI::App* c, HmmFlags* f) {
   c->add_option("--phone-set", f->phone_set,
                 "Phone classes for the tying questions and the lag back-off (default: the virtual speaker's)");
   c->add_option("--mdl-factor", f->mdl_factor, "MDL threshold factor of state tying (default 1)");
+  c->add_flag("--binary", f->binary,
+              "Store the HMMs in one exact binary file (models.fwhmm) instead of HTK text MMFs (cmp.mmf, dur.mmf)");
 }
 
 }  // namespace

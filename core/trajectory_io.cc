@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "core/atomic_file.h"
+#include "core/byte_io.h"
 #include "core/error.h"
 #include "core/strings.h"
 
@@ -41,43 +42,6 @@ double ParseHeaderField(const std::string& line, const std::string& key, const f
   return value;
 }
 
-class ByteReader {
- public:
-  ByteReader(const std::string& data, const fs::path& path) : data_(data), path_(path) {}
-  template <typename T>
-  T Read(const char* what) {
-    T value;
-    Need(sizeof(T), what);
-    std::memcpy(&value, data_.data() + pos_, sizeof(T));
-    pos_ += sizeof(T);
-    return value;
-  }
-  const char* Take(size_t n, const char* what) {
-    Need(n, what);
-    const char* p = data_.data() + pos_;
-    pos_ += n;
-    return p;
-  }
-  size_t pos() const { return pos_; }
-  size_t remaining() const { return data_.size() - pos_; }
-
- private:
-  void Need(size_t n, const char* what) const {
-    if (data_.size() - pos_ < n) {
-      throw Error(StrCat(path_.string(), ": truncated at byte ", pos_, ": expected ", what));
-    }
-  }
-  const std::string& data_;
-  const fs::path& path_;
-  size_t pos_ = 0;
-};
-
-template <typename T>
-void Append(std::string* out, T value) {
-  char bytes[sizeof(T)];
-  std::memcpy(bytes, &value, sizeof(T));
-  out->append(bytes, sizeof(T));
-}
 
 }  // namespace
 
@@ -174,22 +138,21 @@ void WriteTrajectoryBinary(const Trajectory& trajectory, const fs::path& path,
   const uint32_t value_bytes = precision == ValuePrecision::kFloat32 ? 4 : 8;
   out.reserve(64 + static_cast<size_t>(n) * (value_bytes + 1));
   out.append(kMagic, sizeof(kMagic));
-  Append<uint32_t>(&out, kBinaryVersion);
-  Append<uint32_t>(&out, value_bytes);
-  Append<double>(&out, trajectory.time_base().rate_hz());
-  Append<double>(&out, trajectory.time_base().offset_s());
-  Append<uint64_t>(&out, static_cast<uint64_t>(trajectory.num_frames()));
-  Append<uint32_t>(&out, static_cast<uint32_t>(trajectory.num_channels()));
+  AppendBytes<uint32_t>(&out, kBinaryVersion);
+  AppendBytes<uint32_t>(&out, value_bytes);
+  AppendBytes<double>(&out, trajectory.time_base().rate_hz());
+  AppendBytes<double>(&out, trajectory.time_base().offset_s());
+  AppendBytes<uint64_t>(&out, static_cast<uint64_t>(trajectory.num_frames()));
+  AppendBytes<uint32_t>(&out, static_cast<uint32_t>(trajectory.num_channels()));
   for (const std::string& name : trajectory.channel_names()) {
-    Append<uint32_t>(&out, static_cast<uint32_t>(name.size()));
-    out += name;
+    AppendString(&out, name);
   }
   const double* values = trajectory.values().data();
   for (int64_t i = 0; i < n; ++i) {
     if (value_bytes == 4) {
-      Append<float>(&out, static_cast<float>(values[i]));
+      AppendBytes<float>(&out, static_cast<float>(values[i]));
     } else {
-      Append<double>(&out, values[i]);
+      AppendBytes<double>(&out, values[i]);
     }
   }
   const uint8_t* flags = trajectory.flag_matrix().data();
@@ -218,12 +181,7 @@ Trajectory ReadTrajectoryBinary(const fs::path& path) {
   const auto channels = reader.Read<uint32_t>("the channel count");
   std::vector<std::string> names;
   for (uint32_t c = 0; c < channels; ++c) {
-    const auto length = reader.Read<uint32_t>("a channel name length");
-    if (length > reader.remaining()) {
-      throw Error(StrCat(path.string(), ": byte ", reader.pos() - 4, ": channel ", c,
-                         " name length ", length, " exceeds the file"));
-    }
-    names.emplace_back(reader.Take(length, "a channel name"), length);
+    names.push_back(reader.ReadString("a channel name"));
   }
   const uint64_t n = frames * channels;
   if (channels != 0 && (frames > reader.remaining() || n * (value_bytes + 1) != reader.remaining())) {

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <string>
 
+#include "hmm/hmm_binary_io.h"
 #include "hmm/htk_mmf_io.h"
 #include "tests/cli/cli_test_util.h"
 
@@ -52,6 +53,31 @@ TEST_F(HmmCli, PhaseThenEvaluateAlignAndSynthesize) {
       RunFacework("synthesize " + corpus + " --models " + models + " --out " + (*dir_ / "synth").string());
   ASSERT_EQ(synth.status, 0) << synth.out;
   EXPECT_FALSE(fs::is_empty(*dir_ / "synth"));
+}
+
+// --binary stores the same models in one exact file; they load and
+// evaluate as the text MMFs do.
+TEST_F(HmmCli, BinaryModelsMatchText) {
+  const std::string corpus = (*dir_ / "corpus").string();
+  const fs::path text = *dir_ / "models_text", binary = *dir_ / "models_binary";
+  const RunResult a = RunFacework("train " + corpus + " --ci --models " + text.string());
+  ASSERT_EQ(a.status, 0) << a.out;
+  const RunResult b = RunFacework("train " + corpus + " --ci --binary --models " + binary.string());
+  ASSERT_EQ(b.status, 0) << b.out;
+  EXPECT_TRUE(fs::exists(binary / "models.fwhmm"));
+  EXPECT_FALSE(fs::exists(binary / "cmp.mmf"));
+  HmmModelSet from_text = ReadHtkMmf(text / "cmp.mmf");
+  ReadHtkDurationMmf(text / "dur.mmf", &from_text);
+  EXPECT_EQ(ReadHmmModelSetBinary(binary / "models.fwhmm"), from_text);
+  const RunResult ea = RunFacework("evaluate " + corpus + " --no-phasing --models " + text.string());
+  const RunResult eb = RunFacework("evaluate " + corpus + " --no-phasing --models " + binary.string());
+  ASSERT_EQ(ea.status, 0) << ea.out;
+  ASSERT_EQ(eb.status, 0) << eb.out;
+  EXPECT_EQ(ea.out, eb.out);
+  // Retrained as text into the same folder: the binary file goes.
+  ASSERT_EQ(RunFacework("train " + corpus + " --ci --models " + binary.string()).status, 0);
+  EXPECT_FALSE(fs::exists(binary / "models.fwhmm"));
+  EXPECT_TRUE(fs::exists(binary / "cmp.mmf"));
 }
 
 TEST_F(HmmCli, BadInputIsOneLine) {
