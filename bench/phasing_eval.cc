@@ -25,7 +25,9 @@
 #include <exception>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
+#include <optional>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
@@ -39,6 +41,7 @@
 #include "core/json_reader.h"
 #include "core/strings.h"
 #include "core/trajectory_io.h"
+#include "fitting/articulatory_model.h"
 #include "hmm/phasing_training.h"
 #include "segmentation/phone_classes.h"
 #include "segmentation/tier_io.h"
@@ -61,6 +64,7 @@ struct Args {
   int window = 0;
   bool align_with_phones = true;
   bool only_default = false;
+  fs::path bead_model;  // an articulatory model (model.json) for RMSE in mm
 };
 
 Args ParseArgs(int argc, char** argv) {
@@ -93,6 +97,8 @@ Args ParseArgs(int argc, char** argv) {
       args.align_with_phones = false;
     } else if (a == "--only-default") {
       args.only_default = true;
+    } else if (a == "--bead-model") {
+      args.bead_model = next();
     } else if (a == "--shrinkage") {
       args.shrinkage = std::stod(next());
     } else {
@@ -119,6 +125,11 @@ struct Corpus {
   std::vector<Utterance> train, test;
   std::vector<std::string> channels;
   std::map<std::pair<std::string, int>, TrueBoundary> truth;  // (utterance, segment)
+  // What maps the channels to beads [m], if anything does: --bead-model, or
+  // a linear model regressed on the training utterances' true beads.
+  std::optional<ArticulatoryModel> beads;
+  std::vector<int> bead_columns;  // per model parameter, its channel
+  std::string beads_source;
 };
 
 Trajectory DropChannel(const Trajectory& t, const std::string& name) {
@@ -199,17 +210,66 @@ Corpus LoadCorpus(const Args& args, const DeltaWindows& windows) {
   return corpus;
 }
 
+// The corpus's bead model: --bead-model, else the training utterances' true
+// head-frame beads (ground_truth/beads_head/<id>.ftraj) regressed on their
+// parameters (the channels trained on), else none.
+void LoadBeadModel(const Args& args, Corpus* corpus) {
+  if (!args.bead_model.empty()) {
+    corpus->beads = ReadArticulatoryModel(args.bead_model);
+    corpus->beads_source = args.bead_model.string();
+  } else {
+    const fs::path dir = args.corpus / "ground_truth" / "beads_head";
+    if (!fs::exists(dir)) return;
+    std::vector<Eigen::RowVectorXd> a_rows, x_rows;
+    std::vector<std::string> bead_ids;
+    const int k = static_cast<int>(corpus->channels.size());
+    for (const Utterance& u : corpus->train) {
+      const Trajectory beads = ReadTrajectory(dir / (u.data.id + ".ftraj"));
+      if (beads.num_frames() != u.data.num_frames() || beads.num_channels() % 3 != 0) {
+        throw Error(StrCat((dir / (u.data.id + ".ftraj")).string(), ": expected ", u.data.num_frames(),
+                           " frames of x, y, z channels, got ", beads.num_frames(), " x ", beads.num_channels()));
+      }
+      if (bead_ids.empty()) {
+        for (int c = 0; c < beads.num_channels(); c += 3) {
+          const std::string& name = beads.channel_names()[static_cast<size_t>(c)];
+          bead_ids.push_back(name.substr(0, name.rfind('.')));
+        }
+      }
+      for (int64_t t = 0; t < u.data.num_frames(); ++t) {
+        bool valid = u.data.valid[static_cast<size_t>(t)] != 0;
+        for (int c = 0; valid && c < beads.num_channels(); ++c) valid = beads.IsValid(t, c);
+        if (!valid) continue;
+        a_rows.push_back(u.data.features.row(t).head(k));
+        Eigen::RowVectorXd x(beads.num_channels());
+        for (int c = 0; c < beads.num_channels(); ++c) x[c] = beads.value(t, c);
+        x_rows.push_back(x);
+      }
+    }
+    if (a_rows.empty()) return;
+    Eigen::MatrixXd a(static_cast<int64_t>(a_rows.size()), k), x(a.rows(), x_rows.front().size());
+    for (size_t i = 0; i < a_rows.size(); ++i) {
+      a.row(static_cast<int64_t>(i)) = a_rows[i];
+      x.row(static_cast<int64_t>(i)) = x_rows[i];
+    }
+    corpus->beads = RegressArticulatoryModel(a, corpus->channels, x, bead_ids);
+    corpus->beads_source = StrCat("regressed on the training utterances' true beads (", a.rows(), " frames)");
+  }
+  corpus->bead_columns = ParameterColumns(*corpus->beads, corpus->channels);
+}
+
 std::vector<TrainingUtterance> DataOf(const std::vector<Utterance>& utterances) {
   std::vector<TrainingUtterance> data;
   for (const Utterance& u : utterances) data.push_back(u.data);
   return data;
 }
 
-// Per-utterance RMSE (all channels pooled) of synthesis with `models`, and
-// the pooled RMSE over the set.
+// Per-utterance RMSE (all channels pooled) of synthesis with `models`, the
+// pooled RMSE over the set, and, with a bead model, the RMS distance between
+// the beads of the generated and of the original parameters [mm].
 struct SetErrors {
   std::vector<double> per_utterance;
   double rmse = 0;
+  double bead_rms_mm = std::numeric_limits<double>::quiet_NaN();
 };
 
 SetErrors Evaluate(const std::vector<Utterance>& utterances, PhasedModels models, bool use_lags,
@@ -218,13 +278,19 @@ SetErrors Evaluate(const std::vector<Utterance>& utterances, PhasedModels models
   for (const Utterance& u : utterances) labels.push_back(u.data.segments);
   AddModelsForLabels(labels, &models);
   SetErrors e;
-  double total = 0;
-  int64_t count = 0;
+  double total = 0, bead_total = 0;
+  int64_t count = 0, bead_frames = 0;
   for (const Utterance& u : utterances) {
     const SynthesisResult r = SynthesizePhased(u.data.id, u.data.segments, models, use_lags, u.time_base.period_s(),
                                                min_segment_frames, DeltaWindows(), u.time_base, corpus.channels);
     std::vector<double> sse;
     const int64_t frames = AddSquaredErrors(u.data, r.parameters, &sse);
+    if (corpus.beads) {
+      Eigen::MatrixXd generated, original;
+      ValidFrameValues(u.data, r.parameters, corpus.bead_columns, &generated, &original);
+      bead_total += std::pow(BeadDistanceRms(*corpus.beads, generated, original), 2) * static_cast<double>(frames);
+      bead_frames += frames;
+    }
     double s = 0;
     for (double v : sse) s += v;
     const int64_t n = frames * static_cast<int64_t>(sse.size());
@@ -233,6 +299,7 @@ SetErrors Evaluate(const std::vector<Utterance>& utterances, PhasedModels models
     count += n;
   }
   e.rmse = std::sqrt(total / static_cast<double>(count));
+  if (bead_frames > 0) e.bead_rms_mm = 1000 * std::sqrt(bead_total / static_cast<double>(bead_frames));
   return e;
 }
 
@@ -377,13 +444,19 @@ int Run(int argc, char** argv) {
   const Args args = ParseArgs(argc, argv);
   const DeltaWindows windows;
   Corpus corpus;
-  const double load_s = SecondsOf([&] { corpus = LoadCorpus(args, windows); });
+  const double load_s = SecondsOf([&] {
+    corpus = LoadCorpus(args, windows);
+    LoadBeadModel(args, &corpus);
+  });
   std::printf("corpus %s: %zu train / %zu test utterances, %zu channels (%s), loaded in %.2f s\n",
               args.corpus.string().c_str(), corpus.train.size(), corpus.test.size(), corpus.channels.size(),
               args.measured ? "measured: params/, with noise"
               : args.keep_smile ? "ground truth with the smile"
                                 : "ground truth without the smile",
               load_s);
+  std::printf("RMSE in mm on the beads: %s\n",
+              corpus.beads ? StrCat(corpus.beads->num_beads(), " beads, model ", corpus.beads_source).c_str()
+                           : "no bead model (--bead-model FILE, or ground_truth/beads_head/ in the corpus)");
   CreateFolders(args.out);
   const PhoneClassMap classes = ReadPhoneClasses(args.phone_set);
   const std::vector<TrainingUtterance> train = DataOf(corpus.train);
@@ -417,25 +490,27 @@ int Run(int argc, char** argv) {
   std::vector<Curve> curves;
   std::vector<PhasingTrainingResult> results;
   std::vector<SetErrors> test_acoustic, test_phased;
-  std::string figure3 = "run,iteration,train_rmse,test_rmse,relative_change,mean_delay_ms,mean_abs_delay_ms,seconds\n";
+  std::string figure3 =
+      "run,iteration,train_rmse,test_rmse,relative_change,mean_delay_ms,mean_abs_delay_ms,seconds,test_bead_rms_mm\n";
   for (const Run& run : runs) {
     PhasingTrainingOptions options = base;
     options.context_dependent = run.cd;
     options.boundaries = run.mode;
     Curve curve{run.name, {}, {}};
     SetErrors first, last;
-    std::printf("\n%s\n  %-4s %11s %11s %9s %11s %11s %8s\n", run.name.c_str(), "it", "train RMSE", "test RMSE",
-                "change", "mean delay", "|delay|", "time [s]");
+    std::printf("\n%s\n  %-4s %11s %11s %9s %11s %11s %8s %9s\n", run.name.c_str(), "it", "train RMSE", "test RMSE",
+                "change", "mean delay", "|delay|", "time [s]", "test mm");
     options.on_iteration = [&](const PhasingIteration& it, const PhasedModels& models) {
       const SetErrors test = Evaluate(corpus.test, models, it.iteration > 0, corpus, options.min_segment_frames);
       (it.iteration == 0 ? first : last) = test;
       curve.train.push_back(it.train_rmse);
       curve.test.push_back(test.rmse);
-      std::printf("  %-4d %11.5f %11.5f %8.2f%% %11.1f %11.1f %8.2f\n", it.iteration, it.train_rmse, test.rmse,
-                  100 * it.relative_change, it.mean_delay_ms, it.mean_abs_delay_ms, it.seconds);
+      std::printf("  %-4d %11.5f %11.5f %8.2f%% %11.1f %11.1f %8.2f %9.3f\n", it.iteration, it.train_rmse, test.rmse,
+                  100 * it.relative_change, it.mean_delay_ms, it.mean_abs_delay_ms, it.seconds, test.bead_rms_mm);
       std::fflush(stdout);
-      figure3 += StrCat(run.name == "" ? "" : run.name, ",", it.iteration, ",", it.train_rmse, ",", test.rmse, ",",
-                        it.relative_change, ",", it.mean_delay_ms, ",", it.mean_abs_delay_ms, ",", it.seconds, "\n");
+      figure3 += StrCat(Quote(run.name), ",", it.iteration, ",", it.train_rmse, ",", test.rmse, ",",
+                        it.relative_change, ",", it.mean_delay_ms, ",", it.mean_abs_delay_ms, ",", it.seconds, ",",
+                        test.bead_rms_mm, "\n");
     };
     PhasingTrainingResult result = TrainPhasingModel(train, options);
     std::printf("  loop: %.2f s for %zu iterations (+ acoustic training), %zu warnings%s%s\n", result.seconds,
@@ -550,6 +625,11 @@ int Run(int argc, char** argv) {
                 runs[r].name.c_str(), curves[r].test.front(), curves[r].test.back(), 100 * gain,
                 gain >= 0.15 ? "met" : "NOT met", better, test_acoustic[r].per_utterance.size(), t, p_t, p_w,
                 p_t < 0.01 ? "met" : "NOT met");
+    if (corpus.beads) {
+      std::printf("%-20s   on the beads: acoustic %.3f mm -> phased %.3f mm (%.1f %% lower)\n", "",
+                  test_acoustic[r].bead_rms_mm, test_phased[r].bead_rms_mm,
+                  100 * (1 - test_phased[r].bead_rms_mm / test_acoustic[r].bead_rms_mm));
+    }
   }
   {
     std::string csv = "utterance,rmse_acoustic_cd,rmse_phased_cd\n";
@@ -690,7 +770,7 @@ int Run(int argc, char** argv) {
         matches += (e > 0) == (t > 0);
         ++total;
         std::printf(" %9.1f", is_truth ? t : e);
-        if (!is_truth) csv += StrCat(runs[r].name, ",", key, ",", estimated[key].second, ",", e, ",", t, "\n");
+        if (!is_truth) csv += StrCat(Quote(runs[r].name), ",", key, ",", estimated[key].second, ",", e, ",", t, "\n");
       }
       if (is_truth) {
         std::printf("\n");

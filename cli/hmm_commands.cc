@@ -17,6 +17,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -27,6 +28,7 @@
 #include "core/json_reader.h"
 #include "core/strings.h"
 #include "core/trajectory_io.h"
+#include "fitting/articulatory_model.h"
 #include "hmm/decision_tree_io.h"
 #include "hmm/hmm_binary_io.h"
 #include "hmm/htk_mmf_io.h"
@@ -56,6 +58,7 @@ struct HmmFlags {
   bool keep_smile = false;
   bool no_phasing = false;
   bool binary = false;              // models.fwhmm instead of the text MMFs
+  std::string bead_model;           // evaluate: an articulatory model, for RMSE in mm
   int iterations = 3;
   double mdl_factor = 1.0;
 };
@@ -347,15 +350,32 @@ void RunEvaluate(const HmmFlags& f) {
   std::vector<std::vector<LabelledSegment>> labels;
   for (const CorpusUtterance* u : selected) labels.push_back(u->data.segments);
   AddModelsForLabels(labels, &m.models);
+  std::optional<ArticulatoryModel> beads;
+  std::vector<int> bead_columns;
+  if (!f.bead_model.empty()) {
+    beads = ReadArticulatoryModel(f.bead_model);
+    try {
+      bead_columns = ParameterColumns(*beads, m.channels);
+    } catch (const Error& e) {
+      throw Error(StrCat(f.bead_model, ": ", e.what()));
+    }
+  }
   std::vector<bool> modes = {false};
   if (m.has_phasing && !f.no_phasing) modes.push_back(true);
   for (const bool phased : modes) {
     std::vector<double> sse;
     int64_t frames = 0;
+    double bead_sse = 0;  // [m^2] x frames
     for (const CorpusUtterance* u : selected) {
       const SynthesisResult r = SynthesizePhased(u->data.id, u->data.segments, m.models, phased, m.frame_period_s,
                                                  m.min_segment_frames, DeltaWindows(), u->time_base, m.channels);
-      frames += AddSquaredErrors(u->data, r.parameters, &sse);
+      const int64_t used = AddSquaredErrors(u->data, r.parameters, &sse);
+      frames += used;
+      if (beads) {
+        Eigen::MatrixXd generated, original;
+        ValidFrameValues(u->data, r.parameters, bead_columns, &generated, &original);
+        bead_sse += std::pow(BeadDistanceRms(*beads, generated, original), 2) * static_cast<double>(used);
+      }
     }
     double total = 0;
     std::string per_channel;
@@ -368,7 +388,13 @@ void RunEvaluate(const HmmFlags& f) {
     char line[128];
     std::snprintf(line, sizeof line, "evaluate: %s, %zu %s utterances, RMSE %.5f", phased ? "phased" : "acoustic",
                   selected.size(), f.set.c_str(), std::sqrt(total / static_cast<double>(frames * sse.size())));
-    Say(f.common, std::string(line) + (f.common.verbose ? " (" + per_channel + ")" : ""));
+    std::string mm;
+    if (beads) {
+      char text[64];
+      std::snprintf(text, sizeof text, ", on the beads %.4f mm", 1000 * std::sqrt(bead_sse / static_cast<double>(frames)));
+      mm = text;
+    }
+    Say(f.common, std::string(line) + mm + (f.common.verbose ? " (" + per_channel + ")" : ""));
   }
 }
 
@@ -435,6 +461,9 @@ void AddHmmCommands(CLI::App* app) {
     AddCorpusOptions(c, f.get(), false);
     c->add_option("--set", f->set, "Utterances: train, test (default) or all");
     c->add_flag("--no-phasing", f->no_phasing, "Only the acoustic boundaries");
+    c->add_option("--bead-model", f->bead_model,
+                  "An articulatory model (model.json of `facework pca`, parameters named as the channels): also "
+                  "the RMS distance on its beads [mm]");
     c->callback([f]() { RunEvaluate(*f); });
   }
 }

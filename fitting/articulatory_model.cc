@@ -1,6 +1,7 @@
 #include "fitting/articulatory_model.h"
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <nlohmann/json.hpp>
@@ -111,6 +112,68 @@ ArticulatoryModel LearnArticulatoryModel(const MarkerSet& beads, const std::vect
   model.parameter_max = a.colwise().maxCoeff().transpose();
   model.Check();
   return model;
+}
+
+ArticulatoryModel RegressArticulatoryModel(const Eigen::MatrixXd& params, const std::vector<std::string>& names,
+                                           const Eigen::MatrixXd& beads, const std::vector<std::string>& bead_ids) {
+  const int64_t n = params.rows();
+  const int k = static_cast<int>(params.cols());
+  FACEWORK_CHECK_EQ(static_cast<int64_t>(names.size()), static_cast<int64_t>(k));
+  FACEWORK_CHECK_EQ(beads.rows(), n);
+  FACEWORK_CHECK_EQ(beads.cols(), 3 * static_cast<int64_t>(bead_ids.size()));
+  if (n < 2 * (k + 1)) {
+    throw Error(StrCat("bead regression: ", n, " frames; expected at least ", 2 * (k + 1), " for ", k, " parameters"));
+  }
+  if (!params.allFinite() || !beads.allFinite()) throw Error("bead regression: expected finite parameters and beads");
+  const Eigen::RowVectorXd mean_a = params.colwise().mean();
+  const Eigen::RowVectorXd mean_x = beads.colwise().mean();
+  const Eigen::MatrixXd a = params.rowwise() - mean_a;
+  const Eigen::MatrixXd x = beads.rowwise() - mean_x;
+  const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(a);
+  if (qr.rank() < k) {
+    throw Error(StrCat("bead regression: the parameters ", Join(names, ", "), " are collinear (rank ", qr.rank(),
+                       " of ", k, ")"));
+  }
+  ArticulatoryModel model;
+  model.bead_ids = bead_ids;
+  model.pca.names = names;
+  model.pca.loadings = qr.solve(x);  // K x 3M
+  model.pca.mean = (mean_x - mean_a * model.pca.loadings).transpose();
+  const double total = x.squaredNorm();
+  for (int j = 0; j < k; ++j) {
+    const Eigen::VectorXd aj = a.col(j);
+    const double share = (aj.transpose() * x).squaredNorm() / std::max(aj.squaredNorm(), 1e-300);
+    model.pca.variance_explained.push_back(total > 0 ? share / total : 0.0);
+  }
+  model.parameter_min = params.colwise().minCoeff().transpose();
+  model.parameter_max = params.colwise().maxCoeff().transpose();
+  model.training_frames = n;
+  model.Check();
+  return model;
+}
+
+std::vector<int> ParameterColumns(const ArticulatoryModel& model, const std::vector<std::string>& channels) {
+  std::vector<int> columns;
+  std::vector<std::string> missing;
+  for (const std::string& name : model.pca.names) {
+    const auto it = std::find(channels.begin(), channels.end(), name);
+    if (it == channels.end()) missing.push_back(name);
+    columns.push_back(static_cast<int>(it - channels.begin()));
+  }
+  if (!missing.empty()) {
+    throw Error(StrCat("the articulatory model's parameters ", Join(missing, ", "), " are not among the channels ",
+                       Join(channels, ", ")));
+  }
+  return columns;
+}
+
+double BeadDistanceRms(const ArticulatoryModel& model, const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+  FACEWORK_CHECK_EQ(a.rows(), b.rows());
+  FACEWORK_CHECK_EQ(a.cols(), static_cast<int64_t>(model.num_parameters()));
+  FACEWORK_CHECK_EQ(b.cols(), a.cols());
+  if (a.rows() == 0 || model.num_beads() == 0) return 0.0;
+  const Eigen::MatrixXd moved = (a - b) * model.pca.loadings;  // frames x 3M
+  return std::sqrt(moved.squaredNorm() / static_cast<double>(a.rows() * model.num_beads()));
 }
 
 Eigen::MatrixXd FitParametersToBeads(const ArticulatoryModel& model, const MarkerSet& beads) {

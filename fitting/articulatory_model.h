@@ -61,6 +61,26 @@ Eigen::MatrixXd CompleteFrames(const MarkerSet& beads_in_head, std::vector<int64
 ArticulatoryModel LearnArticulatoryModel(const MarkerSet& beads_in_head, const std::vector<GuidedPcaStep>& recipe,
                                          const std::vector<std::string>& frame_class = {});
 
+// A linear model of the beads on given parameters rather than a guided PCA:
+// mean and loadings of x = mean + L^T a by least squares over the rows of
+// `params` (frames x K, e.g. a corpus's parameters) and `beads` (frames x 3M,
+// the same frames' beads in the head frame), parameter ranges from `params`;
+// what expresses such parameters in millimetres. variance_explained holds
+// each parameter's share of the bead variance when it alone is regressed out.
+// An Error when the frames number fewer than 2 (K + 1), when a value is not
+// finite, or when the parameters are collinear (naming them).
+ArticulatoryModel RegressArticulatoryModel(const Eigen::MatrixXd& params, const std::vector<std::string>& names,
+                                           const Eigen::MatrixXd& beads, const std::vector<std::string>& bead_ids);
+
+// For each of the model's parameters, the index of the channel of that name;
+// an Error lists the parameters no channel carries.
+std::vector<int> ParameterColumns(const ArticulatoryModel& model, const std::vector<std::string>& channels);
+
+// The RMS, over frames and beads, of the 3-D distance between the model's
+// beads at the parameters of a and of b (frames x K each, the model's
+// parameter order) [m]: the model is linear, so |L^T (a_t - b_t)|^2 / M.
+double BeadDistanceRms(const ArticulatoryModel& model, const Eigen::MatrixXd& a, const Eigen::MatrixXd& b);
+
 // Per-frame parameters by least squares on the measured and filled beads of
 // each frame (frames with fewer than K + 1 beads get NaN): the baseline of
 // model-based tracking, from triangulated beads.

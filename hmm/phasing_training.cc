@@ -284,4 +284,23 @@ int64_t AddSquaredErrors(const TrainingUtterance& utterance, const Trajectory& g
   return frames;
 }
 
+void ValidFrameValues(const TrainingUtterance& utterance, const Trajectory& generated, const std::vector<int>& channels,
+                      Eigen::MatrixXd* generated_values, Eigen::MatrixXd* original_values) {
+  FACEWORK_CHECK_EQ(generated.num_frames(), utterance.num_frames());
+  const int64_t rows = utterance.NumValidFrames(), cols = static_cast<int64_t>(channels.size());
+  generated_values->resize(rows, cols);
+  original_values->resize(rows, cols);
+  int64_t row = 0;
+  for (int64_t t = 0; t < utterance.num_frames(); ++t) {
+    if (utterance.valid[static_cast<size_t>(t)] == 0) continue;
+    for (int64_t j = 0; j < cols; ++j) {
+      const int c = channels[static_cast<size_t>(j)];
+      FACEWORK_CHECK(c >= 0 && c < generated.num_channels());
+      (*generated_values)(row, j) = generated.value(t, c);
+      (*original_values)(row, j) = utterance.features(t, c);
+    }
+    ++row;
+  }
+}
+
 }  // namespace facework

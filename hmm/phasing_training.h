@@ -206,6 +206,12 @@ std::vector<LabelledSegment> PhasedSegments(const std::string& utterance_id,
 int64_t AddSquaredErrors(const TrainingUtterance& utterance, const Trajectory& generated,
                          std::vector<double>* sum_squares);
 
+// The generated and the original static values of an utterance's valid
+// frames (rows) for the given channels (columns, in that order), e.g. to
+// measure the error on beads through an articulatory model.
+void ValidFrameValues(const TrainingUtterance& utterance, const Trajectory& generated, const std::vector<int>& channels,
+                      Eigen::MatrixXd* generated_values, Eigen::MatrixXd* original_values);
+
 }  // namespace facework
 
 #endif  // FACEWORK_HMM_PHASING_TRAINING_H_

@@ -13,6 +13,6 @@ target_compile_definitions(test_cli_fitting_cli PRIVATE FACEWORK_BINARY="$<TARGE
 add_dependencies(test_cli_fitting_cli facework)
 
 # train / phase / evaluate / align / synthesize (issue 6).
-facework_add_test(cli hmm_cli DEPS facework::hmm)
+facework_add_test(cli hmm_cli DEPS facework::hmm facework::fitting)
 target_compile_definitions(test_cli_hmm_cli PRIVATE FACEWORK_BINARY="$<TARGET_FILE:facework>")
 add_dependencies(test_cli_hmm_cli facework)

@@ -6,7 +6,9 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
+#include "fitting/articulatory_model.h"
 #include "hmm/hmm_binary_io.h"
 #include "hmm/htk_mmf_io.h"
 #include "tests/cli/cli_test_util.h"
@@ -78,6 +80,48 @@ TEST_F(HmmCli, BinaryModelsMatchText) {
   ASSERT_EQ(RunFacework("train " + corpus + " --ci --models " + binary.string()).status, 0);
   EXPECT_FALSE(fs::exists(binary / "models.fwhmm"));
   EXPECT_TRUE(fs::exists(binary / "cmp.mmf"));
+}
+
+// --bead-model: the error also on the beads of an articulatory model, which
+// scales with the model's loadings; a model of other parameters is refused.
+TEST_F(HmmCli, EvaluatesOnTheBeadsOfAModel) {
+  const std::string corpus = (*dir_ / "corpus").string();
+  const fs::path models = *dir_ / "models_ci";
+  ASSERT_EQ(RunFacework("train " + corpus + " --ci --models " + models.string()).status, 0);
+  const std::vector<std::string> channels = {"jaw_open", "jaw_advance", "lip_rounding", "upper_lip", "lower_lip", "throat"};
+  auto write_model = [&](double mm_per_unit, const std::vector<std::string>& names, const fs::path& path) {
+    ArticulatoryModel model;
+    model.bead_ids = {"p0"};
+    model.pca.names = names;
+    model.pca.mean = Eigen::VectorXd::Zero(3);
+    model.pca.loadings = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(names.size()), 3);
+    model.pca.loadings.col(0).setConstant(mm_per_unit / 1000);
+    model.pca.variance_explained.assign(names.size(), 0.0);
+    model.parameter_min = Eigen::VectorXd::Constant(static_cast<Eigen::Index>(names.size()), -1);
+    model.parameter_max = Eigen::VectorXd::Constant(static_cast<Eigen::Index>(names.size()), 1);
+    WriteArticulatoryModel(model, path);
+  };
+  write_model(1.0, channels, *dir_ / "one_mm.json");
+  write_model(2.0, channels, *dir_ / "two_mm.json");
+  auto bead_mm = [&](const fs::path& model) {
+    const RunResult r =
+        RunFacework("evaluate " + corpus + " --no-phasing --models " + models.string() + " --bead-model " + model.string());
+    EXPECT_EQ(r.status, 0) << r.out;
+    const size_t at = r.out.find("on the beads ");
+    EXPECT_NE(at, std::string::npos) << r.out;
+    return at == std::string::npos ? 0.0 : std::stod(r.out.substr(at + 13));
+  };
+  const double one = bead_mm(*dir_ / "one_mm.json"), two = bead_mm(*dir_ / "two_mm.json");
+  EXPECT_GT(one, 0.0);
+  EXPECT_NEAR(two, 2 * one, 1e-3 * one + 2e-4);
+  std::vector<std::string> other = channels;
+  other[5] = "tongue_tip";
+  write_model(1.0, other, *dir_ / "other.json");
+  const RunResult bad =
+      RunFacework("evaluate " + corpus + " --models " + models.string() + " --bead-model " + (*dir_ / "other.json").string());
+  EXPECT_EQ(bad.status, 1) << bad.out;
+  EXPECT_NE(bad.out.find("other.json"), std::string::npos) << bad.out;
+  EXPECT_NE(bad.out.find("tongue_tip"), std::string::npos) << bad.out;
 }
 
 TEST_F(HmmCli, BadInputIsOneLine) {

@@ -119,5 +119,44 @@ TEST(ArticulatoryModelTest, MalformedFilesNameThePlace) {
   expect_error("{\"format\": ", "model_bad.json");
 }
 
+// Beads that are an exact linear function of given parameters: the
+// regression recovers mean and loadings, and the distance between the beads
+// at two parameter sets is the direct one.
+TEST(ArticulatoryModelTest, RegressesBeadsOnGivenParameters) {
+  Rng rng(12);
+  const int k = 3, m = 4, n = 60;
+  Eigen::MatrixXd loadings(k, 3 * m), params(n, k);
+  Eigen::RowVectorXd mean(3 * m);
+  for (int i = 0; i < 3 * m; ++i) {
+    mean[i] = rng.Normal(0, 0.05);
+    for (int j = 0; j < k; ++j) loadings(j, i) = rng.Normal(0, 0.002);
+  }
+  for (int t = 0; t < n; ++t) {
+    for (int j = 0; j < k; ++j) params(t, j) = rng.Normal(j, 1.0 + j);
+  }
+  const Eigen::MatrixXd beads = (params * loadings).rowwise() + mean;
+  const std::vector<std::string> names = {"a", "b", "c"}, ids = {"p0", "p1", "p2", "p3"};
+  const ArticulatoryModel model = RegressArticulatoryModel(params, names, beads, ids);
+  EXPECT_LT((model.pca.loadings - loadings).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_LT((model.pca.mean - mean.transpose()).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_EQ(model.bead_ids, ids);
+  EXPECT_DOUBLE_EQ(model.parameter_min[1], params.col(1).minCoeff());
+  // Distance: one frame moved by 1 in parameter a, the other unchanged.
+  Eigen::MatrixXd moved = params.topRows(2);
+  moved(0, 0) += 1.0;
+  double direct = 0;
+  for (int b = 0; b < m; ++b) direct += loadings.block(0, 3 * b, 1, 3).squaredNorm();
+  EXPECT_NEAR(BeadDistanceRms(model, moved, params.topRows(2)), std::sqrt(direct / (2.0 * m)), 1e-12);
+  EXPECT_EQ(BeadDistanceRms(model, params, params), 0.0);
+  // Collinear parameters, too few frames, NaN: errors.
+  Eigen::MatrixXd collinear = params;
+  collinear.col(2) = 2.0 * collinear.col(0);
+  EXPECT_THROW(RegressArticulatoryModel(collinear, names, beads, ids), Error);
+  EXPECT_THROW(RegressArticulatoryModel(params.topRows(5), names, beads.topRows(5), ids), Error);
+  Eigen::MatrixXd nan = params;
+  nan(3, 1) = std::nan("");
+  EXPECT_THROW(RegressArticulatoryModel(nan, names, beads, ids), Error);
+}
+
 }  // namespace
 }  // namespace facework
