@@ -56,8 +56,12 @@ Errors Worst(const Calibration& est, const Calibration& gt, bool print, const ch
     const double rotation = RotationErrorRad(world_from_camera, g.world_from_camera) * 180.0 / M_PI;
     const double centre = 1000.0 * (world_from_camera.translation - g.world_from_camera.translation).norm();
     if (print) {
-      std::printf("  %-9s %-5s  focal %7.3f %%  principal %6.2f px  rotation %7.4f deg  centre %7.3f mm\n", label,
-                  e.id.c_str(), focal, principal, rotation, centre);
+      const auto& pe = e.intrinsics.params;
+      const auto& pg = g.intrinsics.params;
+      std::printf("  %-9s %-5s  focal %7.3f %%  principal %6.2f px  rotation %7.4f deg  centre %7.3f mm"
+                  "   (est - true: cx %+.2f cy %+.2f k1 %+.4f k2 %+.4f p1 %+.5f p2 %+.5f)\n",
+                  label, e.id.c_str(), focal, principal, rotation, centre, pe[2] - pg[2], pe[3] - pg[3], pe[4] - pg[4],
+                  pe[5] - pg[5], pe[6] - pg[6], pe[7] - pg[7]);
     }
     worst.focal_pct = std::max(worst.focal_pct, focal);
     worst.principal_px = std::max(worst.principal_px, principal);
@@ -69,16 +73,17 @@ Errors Worst(const Calibration& est, const Calibration& gt, bool print, const ch
 
 const char* Verdict(double value, double target) { return value <= target ? "pass" : "FAIL"; }
 
-// The detections replaced by the true corner projections plus isotropic
-// Gaussian noise of noise_px per axis (and weighted alike): what the
-// calibration would give with an unbiased detector of that noise, to tell
-// detection errors from the geometry of the views.
+// The board's true pose at a view (ground_truth/board_poses.json).
 Rigid3d TrueWorldFromBoard(const nlohmann::json& poses, int view_index) {
   const auto& r = poses["poses"][view_index]["world_from_board"]["rotation_wxyz"];
   const auto& t = poses["poses"][view_index]["world_from_board"]["translation_m"];
   return Rigid3d(Eigen::Quaterniond(r[0], r[1], r[2], r[3]), Eigen::Vector3d(t[0], t[1], t[2]));
 }
 
+// The detections replaced by the true corner projections plus isotropic
+// Gaussian noise of noise_px per axis (and weighted alike): what the
+// calibration would give with an unbiased detector of that noise, to tell
+// detection errors from the geometry of the views.
 std::vector<CameraViews> OracleViews(const std::vector<CameraViews>& detected, const fs::path& session_dir,
                                      const BoardSpec& board, const Calibration& gt, double noise_px) {
   const nlohmann::json poses = JsonValue::ParseFile(session_dir / "ground_truth" / "board_poses.json");
