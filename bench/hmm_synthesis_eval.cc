@@ -18,135 +18,60 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <exception>
 #include <filesystem>
-#include <fstream>
 #include <map>
-#include <sstream>
+#include <optional>
 #include <string>
 #include <tuple>
 #include <vector>
 
+#include "bench/hmm_corpus.h"
 #include "bench/timing.h"
 #include "core/error.h"
-#include "core/json_reader.h"
 #include "core/strings.h"
-#include "core/trajectory_io.h"
 #include "hmm/alignment.h"
 #include "hmm/delta_windows.h"
 #include "hmm/forward_backward.h"
 #include "hmm/hmm_training.h"
 #include "hmm/synthesis.h"
 #include "hmm/training_data.h"
-#include "segmentation/tier_io.h"
 
 namespace facework {
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Args {
-  fs::path corpus = "/tmp/corpus";
-  int threads = 2;
+struct Args : CorpusBenchArgs {
   int iterations = 5;
 };
 
 Args ParseArgs(int argc, char** argv) {
   Args args;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto next = [&]() -> std::string {
-      if (i + 1 >= argc) throw Error(StrCat(a, ": expected a value"));
-      return argv[++i];
-    };
-    if (a == "--corpus") {
-      args.corpus = next();
-    } else if (a == "--threads") {
-      args.threads = std::stoi(next());
-    } else if (a == "--iterations") {
-      args.iterations = std::stoi(next());
-    } else {
-      throw Error("unknown argument " + a);
-    }
-  }
+  ParseCorpusBenchArgs(argc, argv, &args, [&](const std::string& a, const NextArgValue& next) {
+    if (a != "--iterations") return false;
+    args.iterations = std::stoi(next());
+    return true;
+  });
   return args;
 }
 
-struct Utterance {
-  TrainingUtterance data;
-  TimeBase time_base;                 // frame 0 of data
-  std::vector<double> acoustic_s;     // n + 1 boundaries
-  std::vector<double> gestural_s;     // n + 1 boundaries, empty if unknown
-  std::vector<std::string> phones;
-};
-
-struct Corpus {
-  std::vector<Utterance> train;
-  std::vector<Utterance> test;
-  std::vector<std::string> channels;
+struct Corpus : HmmCorpus {
   // (utterance, boundary index) -> "kind/class" of the phone starting there.
   std::map<std::pair<std::string, int>, std::pair<std::string, std::string>> boundary_class;
 };
 
 Corpus LoadCorpus(const fs::path& root_path, const DeltaWindows& windows) {
-  const fs::path index = root_path / "corpus.json";
-  const nlohmann::json json = JsonValue::ParseFile(index);
-  const JsonValue root(json, index.string(), "");
-  const JsonValue list = root.Member("utterances");
   Corpus corpus;
-  for (size_t i = 0; i < list.ArraySize(); ++i) {
-    const JsonValue u = list.Element(i);
-    const std::string id = u.Member("id").Identifier();
-    const Trajectory trajectory = ReadTrajectory(root_path / "ground_truth" / "params" / (id + ".ftraj"));
-    corpus.channels = trajectory.channel_names();
-    const TierDocument doc = ReadTiers(root_path / u.Member("labels").String());
-    const IntervalTier* phones = doc.FindIntervalTier("phones");
-    if (phones == nullptr) throw Error(StrCat(u.Member("labels").String(), ": expected a tier \"phones\""));
-    Utterance utt;
-    utt.data = MakeTrainingUtterance(id, trajectory, *phones, windows);
-    utt.time_base = UtteranceTimeBase(trajectory, *phones);
-    utt.acoustic_s = phones->Boundaries();
-    utt.phones = phones->Labels();
-    const fs::path gestural = root_path / "ground_truth" / "gestural" / (id + ".TextGrid");
-    if (fs::exists(gestural)) {
-      const TierDocument g = ReadTiers(gestural);
-      const IntervalTier* tier = g.FindIntervalTier("gestural");
-      if (tier != nullptr && tier->size() == phones->size()) utt.gestural_s = tier->Boundaries();
-    }
-    (u.Member("set").String() == "test" ? corpus.test : corpus.train).push_back(std::move(utt));
-  }
-  std::ifstream csv(root_path / "ground_truth" / "boundaries.csv");
-  std::string line;
-  std::vector<std::string> header;
-  auto split = [](const std::string& s) {
-    std::vector<std::string> fields;
-    std::stringstream stream(s);
-    std::string field;
-    while (std::getline(stream, field, ',')) fields.push_back(field);
-    return fields;
-  };
-  if (std::getline(csv, line)) header = split(line);
-  auto column = [&](const std::string& name) -> size_t {
-    const auto it = std::find(header.begin(), header.end(), name);
-    if (it == header.end()) throw Error(StrCat("boundaries.csv: expected a column ", Quote(name)));
-    return static_cast<size_t>(it - header.begin());
-  };
-  if (!header.empty()) {
-    const size_t c_utt = column("utterance"), c_seg = column("segment"), c_kind = column("kind"),
-                 c_class = column("class");
-    while (std::getline(csv, line)) {
-      const std::vector<std::string> f = split(line);
-      if (f.size() < header.size()) continue;
+  LoadHmmCorpus(root_path, windows, HmmCorpusOptions(), &corpus);
+  const std::optional<BoundaryTable> csv = ReadBoundaryTable(root_path);
+  if (csv && !csv->header.empty()) {
+    const size_t c_utt = csv->Column("utterance"), c_seg = csv->Column("segment"), c_kind = csv->Column("kind"),
+                 c_class = csv->Column("class");
+    for (const std::vector<std::string>& f : csv->rows) {
       corpus.boundary_class[{f[c_utt], std::stoi(f[c_seg])}] = {f[c_kind], f[c_class]};
     }
   }
   return corpus;
-}
-
-std::vector<TrainingUtterance> DataOf(const std::vector<Utterance>& utterances) {
-  std::vector<TrainingUtterance> data;
-  for (const Utterance& u : utterances) data.push_back(u.data);
-  return data;
 }
 
 // Sum of squared errors per channel over valid frames, and the frame count.
@@ -170,13 +95,13 @@ void AddErrors(const TrainingUtterance& u, const Trajectory& generated, Errors* 
   }
 }
 
-Errors SynthesisErrors(const std::vector<Utterance>& utterances, const HmmModelSet& set,
+Errors SynthesisErrors(const std::vector<CorpusUtterance>& utterances, const HmmModelSet& set,
                        const std::vector<std::string>& channels, DurationAllocation allocation, bool gestural) {
   Errors e;
   SynthesisOptions options;
   options.allocation = allocation;
   const ModelLookup lookup = CentralPhoneLookup(set);
-  for (const Utterance& u : utterances) {
+  for (const CorpusUtterance& u : utterances) {
     try {
       std::vector<LabelledSegment> segments = u.data.segments;
       if (gestural) {
@@ -253,8 +178,8 @@ void PrintOffsetRow(const std::string& name, const OffsetStats& s) {
               1e3 * s.abs_vs_gestural / g, 1e3 * s.sum_true_lag / g, 1e3 * s.abs_true_lag / g, s.Correlation());
 }
 
-void AlignmentOffsets(const char* set_name, const std::vector<Utterance>& utterances, const HmmEvaluator& evaluator,
-                      const Corpus& corpus, int threads) {
+void AlignmentOffsets(const char* set_name, const std::vector<CorpusUtterance>& utterances,
+                      const HmmEvaluator& evaluator, const Corpus& corpus, int threads) {
   AlignmentOptions options;
   options.num_threads = threads;
   AlignmentBatch batch;
@@ -263,7 +188,7 @@ void AlignmentOffsets(const char* set_name, const std::vector<Utterance>& uttera
   std::map<std::string, OffsetStats> by_class;
   for (size_t i = 0; i < utterances.size(); ++i) {
     if (!batch.alignments[i]) continue;
-    const Utterance& u = utterances[i];
+    const CorpusUtterance& u = utterances[i];
     const Alignment& a = *batch.alignments[i];
     for (size_t k = 1; k + 1 < u.acoustic_s.size(); ++k) {
       const double aligned = u.time_base.SecondsAt(static_cast<double>(a.segments[k].begin_frame));
@@ -315,7 +240,7 @@ int Run(int argc, char** argv) {
   std::printf(" %11s\n", "all");
   double synth_s = 0;
   for (const auto& [name, data, allocation, gestural] :
-       std::vector<std::tuple<const char*, const std::vector<Utterance>*, DurationAllocation, bool>>{
+       std::vector<std::tuple<const char*, const std::vector<CorpusUtterance>*, DurationAllocation, bool>>{
            {"train, rho", &corpus.train, DurationAllocation::kRho, false},
            {"train, ML DP", &corpus.train, DurationAllocation::kMaximumLikelihood, false},
            {"test, rho", &corpus.test, DurationAllocation::kRho, false},
@@ -336,11 +261,4 @@ int Run(int argc, char** argv) {
 }  // namespace
 }  // namespace facework
 
-int main(int argc, char** argv) {
-  try {
-    return facework::Run(argc, argv);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "bench_hmm_synthesis_eval: %s\n", e.what());
-    return 1;
-  }
-}
+int main(int argc, char** argv) { return facework::RunBenchMain("bench_hmm_synthesis_eval", facework::Run, argc, argv); }

@@ -36,18 +36,16 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <exception>
 #include <filesystem>
 #include <map>
 #include <string>
 #include <vector>
 
+#include "bench/hmm_corpus.h"
 #include "bench/timing.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
-#include "core/json_reader.h"
 #include "core/strings.h"
-#include "core/trajectory_io.h"
 #include "hmm/decision_tree.h"
 #include "hmm/decision_tree_io.h"
 #include "hmm/delta_windows.h"
@@ -56,16 +54,13 @@
 #include "hmm/phone_questions.h"
 #include "hmm/training_data.h"
 #include "segmentation/phone_classes.h"
-#include "segmentation/tier_io.h"
 
 namespace facework {
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Args {
-  fs::path corpus = "/tmp/corpus";
-  int threads = 2;
+struct Args : CorpusBenchArgs {
   std::string params = "ground_truth";
   int window = -1;
   int init_iterations = 5;
@@ -80,17 +75,8 @@ struct Args {
 
 Args ParseArgs(int argc, char** argv) {
   Args args;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto next = [&]() -> std::string {
-      if (i + 1 >= argc) throw Error(StrCat(a, ": expected a value"));
-      return argv[++i];
-    };
-    if (a == "--corpus") {
-      args.corpus = next();
-    } else if (a == "--threads") {
-      args.threads = std::stoi(next());
-    } else if (a == "--params") {
+  ParseCorpusBenchArgs(argc, argv, &args, [&](const std::string& a, const NextArgValue& next) {
+    if (a == "--params") {
       args.params = next();
       if (args.params != "ground_truth" && args.params != "measured") {
         throw Error("--params: expected ground_truth or measured, got " + args.params);
@@ -114,39 +100,26 @@ Args ParseArgs(int argc, char** argv) {
     } else if (a == "--out") {
       args.out = next();
     } else {
-      throw Error("unknown argument " + a);
+      return false;
     }
-  }
+    return true;
+  });
   return args;
 }
 
+// The corpus as training data, by set, and its number of channels.
 struct Corpus {
-  std::vector<TrainingUtterance> train;
-  std::vector<TrainingUtterance> test;
+  std::vector<TrainingUtterance> train, test;
   int num_channels = 0;
 };
 
 Corpus LoadCorpus(const Args& args, const DeltaWindows& windows) {
-  const fs::path index = args.corpus / "corpus.json";
-  const nlohmann::json json = JsonValue::ParseFile(index);
-  const JsonValue root(json, index.string(), "");
-  const JsonValue list = root.Member("utterances");
-  Corpus corpus;
-  for (size_t i = 0; i < list.ArraySize(); ++i) {
-    const JsonValue u = list.Element(i);
-    const std::string id = u.Member("id").Identifier();
-    const std::string set = u.Member("set").String();
-    const fs::path params = args.params == "ground_truth" ? args.corpus / "ground_truth" / "params" / (id + ".ftraj")
-                                                          : args.corpus / u.Member("params").String();
-    const Trajectory trajectory = ReadTrajectory(params);
-    corpus.num_channels = trajectory.num_channels();
-    const TierDocument doc = ReadTiers(args.corpus / u.Member("labels").String());
-    const IntervalTier* phones = doc.FindIntervalTier("phones");
-    if (phones == nullptr) throw Error(StrCat(u.Member("labels").String(), ": expected a tier \"phones\""));
-    TrainingUtterance utt = MakeTrainingUtterance(id, trajectory, *phones, windows);
-    (set == "test" ? corpus.test : corpus.train).push_back(std::move(utt));
-  }
-  return corpus;
+  HmmCorpusOptions options;
+  options.measured = args.params == "measured";
+  options.read_gestural = false;
+  HmmCorpus loaded;
+  LoadHmmCorpus(args.corpus, windows, options, &loaded);
+  return {DataOf(loaded.train), DataOf(loaded.test), static_cast<int>(loaded.channels.size())};
 }
 
 // Replaces every triphone seen fewer than min_count times in `train` by its
@@ -385,11 +358,4 @@ int Run(int argc, char** argv) {
 }  // namespace
 }  // namespace facework
 
-int main(int argc, char** argv) {
-  try {
-    return facework::Run(argc, argv);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "bench_hmm_training_eval: %s\n", e.what());
-    return 1;
-  }
-}
+int main(int argc, char** argv) { return facework::RunBenchMain("bench_hmm_training_eval", facework::Run, argc, argv); }

@@ -22,40 +22,34 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <exception>
 #include <filesystem>
-#include <fstream>
 #include <limits>
 #include <map>
 #include <optional>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <sstream>
 #include <string>
 #include <tuple>
 #include <vector>
 
+#include "bench/hmm_corpus.h"
 #include "bench/timing.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
-#include "core/json_reader.h"
 #include "core/strings.h"
 #include "core/trajectory_io.h"
 #include "fitting/articulatory_model.h"
 #include "hmm/phasing_training.h"
 #include "segmentation/phone_classes.h"
-#include "segmentation/tier_io.h"
 
 namespace facework {
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Args {
-  fs::path corpus = "/tmp/corpus";
+struct Args : CorpusBenchArgs {
   fs::path out = "/tmp/phasing_eval";
   fs::path phone_set = "samples/data/french_speaker.json";
-  int threads = 2;
   int iterations = 3;
   bool keep_smile = false;
   bool measured = false;
@@ -69,20 +63,11 @@ struct Args {
 
 Args ParseArgs(int argc, char** argv) {
   Args args;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto next = [&]() -> std::string {
-      if (i + 1 >= argc) throw Error(StrCat(a, ": expected a value"));
-      return argv[++i];
-    };
-    if (a == "--corpus") {
-      args.corpus = next();
-    } else if (a == "--out") {
+  ParseCorpusBenchArgs(argc, argv, &args, [&](const std::string& a, const NextArgValue& next) {
+    if (a == "--out") {
       args.out = next();
     } else if (a == "--phone-set") {
       args.phone_set = next();
-    } else if (a == "--threads") {
-      args.threads = std::stoi(next());
     } else if (a == "--iterations") {
       args.iterations = std::stoi(next());
     } else if (a == "--measured") {
@@ -102,9 +87,10 @@ Args ParseArgs(int argc, char** argv) {
     } else if (a == "--shrinkage") {
       args.shrinkage = std::stod(next());
     } else {
-      throw Error("unknown argument " + a);
+      return false;
     }
-  }
+    return true;
+  });
   return args;
 }
 
@@ -114,16 +100,7 @@ struct TrueBoundary {
   double lag_ms = 0;    // realised gestural - acoustic
 };
 
-struct Utterance {
-  TrainingUtterance data;  // phone labels at the acoustic boundaries
-  TimeBase time_base;
-  std::vector<double> acoustic_s;
-  std::vector<double> gestural_s;  // empty if unknown
-};
-
-struct Corpus {
-  std::vector<Utterance> train, test;
-  std::vector<std::string> channels;
+struct Corpus : HmmCorpus {
   std::map<std::pair<std::string, int>, TrueBoundary> truth;  // (utterance, segment)
   // What maps the channels to beads [m], if anything does: --bead-model, or
   // a linear model regressed on the training utterances' true beads.
@@ -132,79 +109,17 @@ struct Corpus {
   std::string beads_source;
 };
 
-Trajectory DropChannel(const Trajectory& t, const std::string& name) {
-  const std::optional<int> drop = t.FindChannel(name);
-  if (!drop) return t;
-  std::vector<std::string> names;
-  std::vector<int> keep;
-  for (int c = 0; c < t.num_channels(); ++c) {
-    if (c == *drop) continue;
-    names.push_back(t.channel_names()[static_cast<size_t>(c)]);
-    keep.push_back(c);
-  }
-  Trajectory out(t.time_base(), names, t.num_frames());
-  for (int64_t f = 0; f < t.num_frames(); ++f) {
-    for (size_t c = 0; c < keep.size(); ++c) {
-      if (t.IsValid(f, keep[c])) {
-        out.Set(f, static_cast<int>(c), t.value(f, keep[c]));
-      } else {
-        out.SetInvalid(f, static_cast<int>(c));
-      }
-    }
-  }
-  return out;
-}
-
-std::vector<std::string> SplitCsv(const std::string& s) {
-  std::vector<std::string> fields;
-  std::stringstream stream(s);
-  std::string field;
-  while (std::getline(stream, field, ',')) fields.push_back(field);
-  return fields;
-}
-
 Corpus LoadCorpus(const Args& args, const DeltaWindows& windows) {
-  const fs::path index = args.corpus / "corpus.json";
-  const nlohmann::json json = JsonValue::ParseFile(index);
-  const JsonValue root(json, index.string(), "");
-  const JsonValue list = root.Member("utterances");
+  HmmCorpusOptions options;
+  options.measured = args.measured;
+  if (!args.keep_smile) options.drop_channel = "smile";
   Corpus corpus;
-  for (size_t i = 0; i < list.ArraySize(); ++i) {
-    const JsonValue u = list.Element(i);
-    const std::string id = u.Member("id").Identifier();
-    Trajectory trajectory = ReadTrajectory(args.measured ? args.corpus / u.Member("params").String()
-                                                         : args.corpus / "ground_truth" / "params" / (id + ".ftraj"));
-    if (!args.keep_smile) trajectory = DropChannel(trajectory, "smile");
-    corpus.channels = trajectory.channel_names();
-    const TierDocument doc = ReadTiers(args.corpus / u.Member("labels").String());
-    const IntervalTier* phones = doc.FindIntervalTier("phones");
-    if (phones == nullptr) throw Error(StrCat(u.Member("labels").String(), ": expected a tier \"phones\""));
-    Utterance utt;
-    utt.data = MakeTrainingUtterance(id, trajectory, *phones, windows);
-    utt.time_base = UtteranceTimeBase(trajectory, *phones);
-    utt.acoustic_s = phones->Boundaries();
-    const fs::path gestural = args.corpus / "ground_truth" / "gestural" / (id + ".TextGrid");
-    if (fs::exists(gestural)) {
-      const TierDocument g = ReadTiers(gestural);
-      const IntervalTier* tier = g.FindIntervalTier("gestural");
-      if (tier != nullptr && tier->size() == phones->size()) utt.gestural_s = tier->Boundaries();
-    }
-    (u.Member("set").String() == "test" ? corpus.test : corpus.train).push_back(std::move(utt));
-  }
-  std::ifstream csv(args.corpus / "ground_truth" / "boundaries.csv");
-  std::string line;
-  if (!std::getline(csv, line)) throw Error("boundaries.csv: empty or missing");
-  const std::vector<std::string> header = SplitCsv(line);
-  auto column = [&](const std::string& name) -> size_t {
-    const auto it = std::find(header.begin(), header.end(), name);
-    if (it == header.end()) throw Error(StrCat("boundaries.csv: expected a column ", Quote(name)));
-    return static_cast<size_t>(it - header.begin());
-  };
-  const size_t c_utt = column("utterance"), c_seg = column("segment"), c_ctx = column("context"),
-               c_kind = column("kind"), c_lag = column("realised_lag_ms");
-  while (std::getline(csv, line)) {
-    const std::vector<std::string> f = SplitCsv(line);
-    if (f.size() < header.size()) continue;
+  LoadHmmCorpus(args.corpus, windows, options, &corpus);
+  const std::optional<BoundaryTable> csv = ReadBoundaryTable(args.corpus);
+  if (!csv) throw Error("boundaries.csv: empty or missing");
+  const size_t c_utt = csv->Column("utterance"), c_seg = csv->Column("segment"), c_ctx = csv->Column("context"),
+               c_kind = csv->Column("kind"), c_lag = csv->Column("realised_lag_ms");
+  for (const std::vector<std::string>& f : csv->rows) {
     corpus.truth[{f[c_utt], std::stoi(f[c_seg])}] = {f[c_ctx], f[c_kind], std::stod(f[c_lag])};
   }
   return corpus;
@@ -223,7 +138,7 @@ void LoadBeadModel(const Args& args, Corpus* corpus) {
     std::vector<Eigen::RowVectorXd> a_rows, x_rows;
     std::vector<std::string> bead_ids;
     const int k = static_cast<int>(corpus->channels.size());
-    for (const Utterance& u : corpus->train) {
+    for (const CorpusUtterance& u : corpus->train) {
       const Trajectory beads = ReadTrajectory(dir / (u.data.id + ".ftraj"));
       if (beads.num_frames() != u.data.num_frames() || beads.num_channels() % 3 != 0) {
         throw Error(StrCat((dir / (u.data.id + ".ftraj")).string(), ": expected ", u.data.num_frames(),
@@ -257,12 +172,6 @@ void LoadBeadModel(const Args& args, Corpus* corpus) {
   corpus->bead_columns = ParameterColumns(*corpus->beads, corpus->channels);
 }
 
-std::vector<TrainingUtterance> DataOf(const std::vector<Utterance>& utterances) {
-  std::vector<TrainingUtterance> data;
-  for (const Utterance& u : utterances) data.push_back(u.data);
-  return data;
-}
-
 // Per-utterance RMSE (all channels pooled) of synthesis with `models`, the
 // pooled RMSE over the set, and, with a bead model, the RMS distance between
 // the beads of the generated and of the original parameters [mm].
@@ -272,15 +181,15 @@ struct SetErrors {
   double bead_rms_mm = std::numeric_limits<double>::quiet_NaN();
 };
 
-SetErrors Evaluate(const std::vector<Utterance>& utterances, PhasedModels models, bool use_lags,
+SetErrors Evaluate(const std::vector<CorpusUtterance>& utterances, PhasedModels models, bool use_lags,
                    const Corpus& corpus, int min_segment_frames) {
   std::vector<std::vector<LabelledSegment>> labels;
-  for (const Utterance& u : utterances) labels.push_back(u.data.segments);
+  for (const CorpusUtterance& u : utterances) labels.push_back(u.data.segments);
   AddModelsForLabels(labels, &models);
   SetErrors e;
   double total = 0, bead_total = 0;
   int64_t count = 0, bead_frames = 0;
-  for (const Utterance& u : utterances) {
+  for (const CorpusUtterance& u : utterances) {
     const SynthesisResult r = SynthesizePhased(u.data.id, u.data.segments, models, use_lags, u.time_base.period_s(),
                                                min_segment_frames, DeltaWindows(), u.time_base, corpus.channels);
     std::vector<double> sse;
@@ -527,7 +436,7 @@ int Run(int argc, char** argv) {
   // (repaired to >= min_segment_frames) and synthesised from them: the best
   // a perfect phasing model could do with these HMMs.
   {
-    auto true_segments = [&](const Utterance& u) {
+    auto true_segments = [&](const CorpusUtterance& u) {
       std::vector<double> b = u.gestural_s;
       for (double& x : b) x = std::clamp(x, u.acoustic_s.front(), u.acoustic_s.back());
       std::vector<std::string> labels;
@@ -548,7 +457,7 @@ int Run(int argc, char** argv) {
       options.context_dependent = cd;
       PhasedModels oracle = TrainOnBoundaries(oracle_train, options);
       std::vector<std::vector<LabelledSegment>> test_segments;
-      for (const Utterance& u : corpus.test) test_segments.push_back(true_segments(u));
+      for (const CorpusUtterance& u : corpus.test) test_segments.push_back(true_segments(u));
       AddModelsForLabels(test_segments, &oracle);
       double total = 0;
       int64_t count = 0;
@@ -654,7 +563,7 @@ int Run(int argc, char** argv) {
   {
     using Key = std::pair<UtterancePosition, std::string>;
     std::map<Key, std::pair<double, int>> truth_tri, truth_phone;  // sum, count
-    for (const Utterance& u : corpus.train) {
+    for (const CorpusUtterance& u : corpus.train) {
       const int64_t n = static_cast<int64_t>(u.data.segments.size());
       for (int64_t k = 1; k < n; ++k) {
         const auto it = corpus.truth.find({u.data.id, static_cast<int>(k)});
@@ -713,7 +622,7 @@ int Run(int argc, char** argv) {
         }
       }
       std::vector<double> est, tru;
-      for (const Utterance& u : corpus.train) {
+      for (const CorpusUtterance& u : corpus.train) {
         std::vector<std::string> labels;
         for (const LabelledSegment& s : WithTriphoneContext(u.data.segments)) labels.push_back(s.label);
         const std::vector<double> lags = phasing.OnsetLagsMs(labels);
@@ -743,7 +652,7 @@ int Run(int argc, char** argv) {
     for (size_t r = 0; r <= runs.size(); ++r) {
       std::map<std::string, std::pair<double, int>> estimated, actual;
       const PhasingModel& phasing = results[std::min(r, runs.size() - 1)].models.phasing;
-      for (const Utterance& u : corpus.train) {
+      for (const CorpusUtterance& u : corpus.train) {
         if (u.gestural_s.empty()) continue;
         const std::vector<LabelledSegment> g =
             PhasedSegments(u.data.id, u.data.segments, phasing, true, period_s, base.min_segment_frames);
@@ -811,11 +720,4 @@ int Run(int argc, char** argv) {
 }  // namespace
 }  // namespace facework
 
-int main(int argc, char** argv) {
-  try {
-    return facework::Run(argc, argv);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "bench_phasing_eval: %s\n", e.what());
-    return 1;
-  }
-}
+int main(int argc, char** argv) { return facework::RunBenchMain("bench_phasing_eval", facework::Run, argc, argv); }

@@ -18,27 +18,42 @@ inline double LogAdd(double a, double b) {
   return a + std::log1p(std::exp(b - a));
 }
 
-// The flattened composite: occurrence k's emitting states are composite
-// states offset[k] .. offset[k] + size[k] - 1.
+// The flattened composite of one pass over frames [begin, end): occurrence
+// k's emitting states are composite states offset[k] .. offset[k] +
+// size[k] - 1, and its arcs those of matrix transition_id[k].
 struct Composite {
-  std::vector<int> offset;
-  std::vector<int> size;
-  std::vector<int> state_id;  // per composite state
+  int64_t num_frames = 0;  // end - begin
+  int num_occurrences = 0;
+  std::vector<int> offset;            // per occurrence
+  std::vector<int> size;              // per occurrence
+  std::vector<size_t> transition_id;  // per occurrence
+  std::vector<int> state_id;          // per composite state
   int num_states = 0;
 };
 
-Composite Flatten(const HmmModelSet& set, const std::vector<ModelOccurrence>& occurrences, int64_t num_frames) {
-  FACEWORK_CHECK(!occurrences.empty());
+// The set-up of ForwardBackward and Viterbi: checks that frames [begin, end)
+// lie in features, that valid and the feature width fit, and that every
+// occurrence names a model of set and a range inside the frames (throws
+// facework::InternalError otherwise), then flattens the composite.
+Composite Flatten(const HmmModelSet& set, const FrameMatrix& features, const std::vector<uint8_t>& valid, int64_t begin,
+                  int64_t end, const std::vector<ModelOccurrence>& occurrences) {
+  FACEWORK_CHECK(begin >= 0 && begin < end && end <= features.rows());
+  FACEWORK_CHECK_EQ(static_cast<int64_t>(valid.size()), features.rows());
+  FACEWORK_CHECK_EQ(features.cols(), static_cast<int64_t>(set.vector_size));
   Composite c;
+  c.num_frames = end - begin;
+  FACEWORK_CHECK(!occurrences.empty());
   for (const ModelOccurrence& o : occurrences) {
     FACEWORK_CHECK(o.model_index >= 0 && static_cast<size_t>(o.model_index) < set.models.size());
-    FACEWORK_CHECK(o.first_frame >= 0 && o.end_frame <= num_frames);
+    FACEWORK_CHECK(o.first_frame >= 0 && o.end_frame <= c.num_frames);
     const HmmModelSet::Model& m = set.models[static_cast<size_t>(o.model_index)];
     c.offset.push_back(c.num_states);
     c.size.push_back(m.num_states());
+    c.transition_id.push_back(static_cast<size_t>(m.transition_id));
     for (const int id : m.state_ids) c.state_id.push_back(id);
     c.num_states += m.num_states();
   }
+  c.num_occurrences = static_cast<int>(occurrences.size());
   return c;
 }
 
@@ -97,18 +112,10 @@ double HmmEvaluator::LogDensity(int state_id, const Eigen::Ref<const Eigen::Vect
 double HmmEvaluator::ForwardBackward(const FrameMatrix& features, const std::vector<uint8_t>& valid, int64_t begin,
                                      int64_t end, const std::vector<ModelOccurrence>& occurrences,
                                      HmmStatistics* stats) const {
-  FACEWORK_CHECK(begin >= 0 && begin < end && end <= features.rows());
-  FACEWORK_CHECK_EQ(static_cast<int64_t>(valid.size()), features.rows());
-  FACEWORK_CHECK_EQ(features.cols(), static_cast<int64_t>(set_.vector_size));
-  const int64_t num_frames = end - begin;
-  const Composite c = Flatten(set_, occurrences, num_frames);
-  const int num_occurrences = static_cast<int>(occurrences.size());
-  const int64_t S = c.num_states;
-  const int64_t K = num_occurrences;
-  auto transitions_of = [&](int k) -> const LogTransitions& {
-    return transitions_[static_cast<size_t>(
-        set_.models[static_cast<size_t>(occurrences[static_cast<size_t>(k)].model_index)].transition_id)];
-  };
+  const Composite c = Flatten(set_, features, valid, begin, end, occurrences);
+  const int64_t num_frames = c.num_frames, S = c.num_states, K = c.num_occurrences;
+  const int num_occurrences = c.num_occurrences;
+  auto transitions_of = [&](int k) -> const auto& { return transitions_[c.transition_id[static_cast<size_t>(k)]]; };
 
   // log b per frame and composite state (-inf outside an occurrence's range).
   std::vector<double> log_b(static_cast<size_t>(num_frames * S), kLogZero);
@@ -289,18 +296,10 @@ double HmmEvaluator::ForwardBackward(const FrameMatrix& features, const std::vec
 std::optional<StatePath> HmmEvaluator::Viterbi(const FrameMatrix& features, const std::vector<uint8_t>& valid,
                                                int64_t begin, int64_t end,
                                                const std::vector<ModelOccurrence>& occurrences) const {
-  FACEWORK_CHECK(begin >= 0 && begin < end && end <= features.rows());
-  FACEWORK_CHECK_EQ(static_cast<int64_t>(valid.size()), features.rows());
-  FACEWORK_CHECK_EQ(features.cols(), static_cast<int64_t>(set_.vector_size));
-  const int64_t num_frames = end - begin;
-  const Composite c = Flatten(set_, occurrences, num_frames);
-  const int num_occurrences = static_cast<int>(occurrences.size());
-  const int64_t S = c.num_states;
-  const int64_t K = num_occurrences;
-  auto transitions_of = [&](int k) -> const LogTransitions& {
-    return transitions_[static_cast<size_t>(
-        set_.models[static_cast<size_t>(occurrences[static_cast<size_t>(k)].model_index)].transition_id)];
-  };
+  const Composite c = Flatten(set_, features, valid, begin, end, occurrences);
+  const int64_t num_frames = c.num_frames, S = c.num_states, K = c.num_occurrences;
+  const int num_occurrences = c.num_occurrences;
+  auto transitions_of = [&](int k) -> const auto& { return transitions_[c.transition_id[static_cast<size_t>(k)]]; };
   std::vector<double> delta(static_cast<size_t>(num_frames * S), kLogZero);
   std::vector<int> back(static_cast<size_t>(num_frames * S), -1);
   std::vector<double> exit_best(static_cast<size_t>(num_frames * K), kLogZero);

@@ -1,5 +1,5 @@
-// A known HMM set and utterances sampled from it, shared by the alignment
-// and synthesis tests (the same models as hmm_training_test.cc).
+// A known HMM set and utterances sampled from it, shared by the training,
+// alignment and synthesis tests.
 #ifndef FACEWORK_TESTS_HMM_SAMPLED_HMM_H_
 #define FACEWORK_TESTS_HMM_SAMPLED_HMM_H_
 
