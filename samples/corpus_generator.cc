@@ -38,10 +38,9 @@ void CorpusOptions::Check() const {
 CorpusSummary GenerateCorpus(const fs::path& out, const CorpusOptions& options, JobControl& job) {
   options.Check();
   // Configuration first, so that a bad file creates nothing.
-  const SpeakerModel speaker_model = SpeakerModel::FromFileOrDefault(options.utterance.speaker_file);
-  const LagModel lag_model = LagModel::FromFileOrDefault(options.utterance.phasing_file);
-  CheckGeneratorPhones(speaker_model, options.utterance.speaker_file.empty() ? "french_speaker.json"
-                                                                             : options.utterance.speaker_file);
+  const GeneratorModels generator = LoadGeneratorModels(options.utterance);
+  const SpeakerModel& speaker_model = generator.speaker;
+  const LagModel& lag_model = generator.lags;
   const uint64_t seed = options.seed;
   const fs::path truth = out / "ground_truth";
   for (const char* dir : {"labels", "params", "ground_truth/params", "ground_truth/head_pose", "ground_truth/gestural"}) {

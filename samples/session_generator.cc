@@ -138,10 +138,9 @@ void SessionSynthOptions::Check() const {
 SessionSynthSummary GenerateSession(const fs::path& out, const SessionSynthOptions& options, JobControl& job) {
   options.Check();
   // Configuration first, so that a bad file creates nothing.
-  const SpeakerModel speaker_model = SpeakerModel::FromFileOrDefault(options.utterance.speaker_file);
-  const LagModel lag_model = LagModel::FromFileOrDefault(options.utterance.phasing_file);
-  CheckGeneratorPhones(speaker_model, options.utterance.speaker_file.empty() ? "french_speaker.json"
-                                                                             : options.utterance.speaker_file);
+  const GeneratorModels generator = LoadGeneratorModels(options.utterance);
+  const SpeakerModel& speaker_model = generator.speaker;
+  const LagModel& lag_model = generator.lags;
   const uint64_t seed = options.seed;
   const fs::path truth = out / "ground_truth";
   for (const char* dir : {"labels", "audio", "derived", "ground_truth/projections", "ground_truth/gestural"}) {

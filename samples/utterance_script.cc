@@ -124,6 +124,13 @@ std::vector<std::string> GeneratePhoneString(Rng* rng, const UtteranceOptions& o
   return phones;
 }
 
+GeneratorModels LoadGeneratorModels(const UtteranceOptions& options) {
+  GeneratorModels models{SpeakerModel::FromFileOrDefault(options.speaker_file),
+                         LagModel::FromFileOrDefault(options.phasing_file)};
+  CheckGeneratorPhones(models.speaker, options.speaker_file.empty() ? "french_speaker.json" : options.speaker_file);
+  return models;
+}
+
 void CheckGeneratorPhones(const SpeakerModel& speaker, const std::string& file) {
   std::vector<std::string> needed = {"_", "R", "l", "i", "e", "a", "E", "e~"};
   for (const Weighted& w : kOnsets) needed.push_back(w.symbol);

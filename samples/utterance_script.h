@@ -103,6 +103,15 @@ UtteranceScript BuildUtterance(const std::vector<std::string>& phones, const Spe
 // phone-string generator uses, and "_" as silence.
 void CheckGeneratorPhones(const SpeakerModel& speaker, const std::string& file);
 
+// The speaker and the lag model an UtteranceOptions names (the embedded
+// defaults for empty file names), the speaker's phones checked with
+// CheckGeneratorPhones: what a generator loads before it creates anything.
+struct GeneratorModels {
+  SpeakerModel speaker;
+  LagModel lags;
+};
+GeneratorModels LoadGeneratorModels(const UtteranceOptions& options);
+
 // Projects boundaries onto the set where consecutive values (including the
 // fixed first and last) are at least `min_gap` apart, with the least squared
 // change (pool-adjacent-violators on b_i - i * min_gap). Exposed for tests.
