@@ -179,11 +179,11 @@ void PrintOffsetRow(const std::string& name, const OffsetStats& s) {
 }
 
 void AlignmentOffsets(const char* set_name, const std::vector<CorpusUtterance>& utterances,
-                      const HmmEvaluator& evaluator, const Corpus& corpus, int threads) {
+                      const HmmEvaluator& evaluator, const Corpus& corpus, int threads, AlignmentMode mode) {
   AlignmentOptions options;
   options.num_threads = threads;
   AlignmentBatch batch;
-  const double seconds = SecondsOf([&] { batch = AlignUtterances(evaluator, DataOf(utterances), AlignmentMode::kFree, options); });
+  const double seconds = SecondsOf([&] { batch = AlignUtterances(evaluator, DataOf(utterances), mode, options); });
   OffsetStats all;
   std::map<std::string, OffsetStats> by_class;
   for (size_t i = 0; i < utterances.size(); ++i) {
@@ -200,8 +200,9 @@ void AlignmentOffsets(const char* set_name, const std::vector<CorpusUtterance>& 
       by_class[key].Add(aligned, u.acoustic_s[k], gestural);
     }
   }
-  std::printf("\nunconstrained alignment, %s: %zu utterances in %.2f s (%zu skipped), min 1 frame/state, 2/segment\n",
-              set_name, utterances.size(), seconds, batch.warnings.size());
+  std::printf("\nunconstrained alignment%s, %s: %zu utterances in %.2f s (%zu skipped), min 1 frame/state, 2/segment\n",
+              mode == AlignmentMode::kFreeWithDurations ? " with state durations (HSMM)" : "", set_name,
+              utterances.size(), seconds, batch.warnings.size());
   std::printf("offsets [ms] of aligned boundaries; 'true lag' = gestural - acoustic of the generator; r = corr(aligned - acoustic, true lag)\n");
   std::printf("%-22s %6s %9s %9s %9s %9s %9s %9s %7s\n", "boundaries", "n", "vs ac", "|vs ac|", "vs gest", "|vs gest|",
               "true lag", "|lag|", "r");
@@ -253,8 +254,10 @@ int Run(int argc, char** argv) {
   std::printf("synthesis of the %zu rows above: %.2f s\n", size_t{5}, synth_s);
 
   const HmmEvaluator evaluator(ci);
-  AlignmentOffsets("train", corpus.train, evaluator, corpus, args.threads);
-  AlignmentOffsets("test", corpus.test, evaluator, corpus, args.threads);
+  for (const AlignmentMode mode : {AlignmentMode::kFree, AlignmentMode::kFreeWithDurations}) {
+    AlignmentOffsets("train", corpus.train, evaluator, corpus, args.threads, mode);
+    AlignmentOffsets("test", corpus.test, evaluator, corpus, args.threads, mode);
+  }
   return 0;
 }
 

@@ -19,6 +19,7 @@
 //   bench_phasing_eval [--corpus /tmp/corpus] [--threads 2] [--out /tmp/phasing_eval]
 //                      [--iterations 3] [--keep-smile] [--mdl-factor 1] [--shrinkage 3]
 //                      [--window 0] [--align-with-triphones] [--only-default] [--measured]
+//                      [--hsmm (step 1 aligns with the state durations)] [--bead-model model.json]
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -59,6 +60,7 @@ struct Args : CorpusBenchArgs {
   bool align_with_phones = true;
   bool only_default = false;
   fs::path bead_model;  // an articulatory model (model.json) for RMSE in mm
+  bool hsmm = false;     // step 1 aligns with the state durations (HSMM)
 };
 
 Args ParseArgs(int argc, char** argv) {
@@ -84,6 +86,8 @@ Args ParseArgs(int argc, char** argv) {
       args.only_default = true;
     } else if (a == "--bead-model") {
       args.bead_model = next();
+    } else if (a == "--hsmm") {
+      args.hsmm = true;
     } else if (a == "--shrinkage") {
       args.shrinkage = std::stod(next());
     } else {
@@ -382,6 +386,7 @@ int Run(int argc, char** argv) {
   base.frame_period_s = period_s;
   base.boundary_window_frames = args.window;
   base.align_with_phones = args.align_with_phones;
+  base.alignment_mode = args.hsmm ? AlignmentMode::kFreeWithDurations : AlignmentMode::kFree;
   std::printf("options: 3 states, min 1 frame/state and %d frames/segment (alignment, training, synthesis), "
               "tying MDL factor %.2f, shrinkage k = %.1f, %d phasing iterations, %d threads\n",
               base.min_segment_frames, args.mdl_factor, args.shrinkage, args.iterations, args.threads);

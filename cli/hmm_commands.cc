@@ -59,6 +59,7 @@ struct HmmFlags {
   bool no_phasing = false;
   bool binary = false;              // models.fwhmm instead of the text MMFs
   std::string bead_model;           // evaluate: an articulatory model, for RMSE in mm
+  bool hsmm = false;                // align: with the state durations
   int iterations = 3;
   double mdl_factor = 1.0;
 };
@@ -308,7 +309,8 @@ void RunAlign(const HmmFlags& f) {
   const HmmEvaluator evaluator(models.set);
   AlignmentOptions options;
   options.num_threads = f.common.threads;
-  const AlignmentBatch batch = AlignUtterances(evaluator, data, AlignmentMode::kFree, options);
+  const AlignmentBatch batch =
+      AlignUtterances(evaluator, data, f.hsmm ? AlignmentMode::kFreeWithDurations : AlignmentMode::kFree, options);
   for (const std::string& w : batch.warnings) Say(f.common, "warning: " + w);
   CreateFolders(f.out);
   int written = 0;
@@ -443,6 +445,8 @@ void AddHmmCommands(CLI::App* app) {
     AddCorpusOptions(c, f.get(), false);
     c->add_option("--out", f->out, "Folder for <id>.TextGrid (tiers phones and states)")->required();
     c->add_option("--set", f->set, "Utterances: train, test (default) or all");
+    c->add_flag("--hsmm", f->hsmm,
+                "Duration-weighted (HSMM) alignment: every state once, timed by its duration Gaussian");
     c->callback([f]() { RunAlign(*f); });
   }
   {

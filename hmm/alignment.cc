@@ -321,6 +321,120 @@ Alignment AlignFree(const HmmEvaluator& evaluator, const TrainingUtterance& utte
   return std::move(*alignment);
 }
 
+namespace {
+
+// The explicit-duration Viterbi of AlignFreeWithDurations() with durations
+// capped at cap(s) frames for state s; nullopt when no path fits.
+struct DurationState {
+  int segment = 0;
+  int state = 0;
+  int state_id = 0;
+  int min_frames = 1;
+  double mean = 0;
+  double variance = 1;
+};
+
+std::optional<Alignment> BestDurationPath(const HmmEvaluator& evaluator, const TrainingUtterance& utterance,
+                                          const std::vector<DurationState>& states, bool capped) {
+  const int64_t num_frames = utterance.num_frames();
+  const size_t num_states = states.size();
+  // Cumulative emission log-densities per state: c[s][t] = Σ_{τ < t} log b_s(o_τ).
+  std::vector<std::vector<double>> c(num_states, std::vector<double>(static_cast<size_t>(num_frames) + 1, 0.0));
+  for (size_t s = 0; s < num_states; ++s) {
+    for (int64_t t = 0; t < num_frames; ++t) {
+      const double b = utterance.valid[static_cast<size_t>(t)] != 0
+                           ? evaluator.LogDensity(states[s].state_id, utterance.features.row(t).transpose())
+                           : 0.0;
+      c[s][static_cast<size_t>(t) + 1] = c[s][static_cast<size_t>(t)] + b;
+    }
+  }
+  // Earliest and latest end of each state under the minima.
+  std::vector<int64_t> earliest(num_states), latest(num_states);
+  int64_t before = 0, total = 0;
+  for (const DurationState& d : states) total += d.min_frames;
+  for (size_t s = 0; s < num_states; ++s) {
+    before += states[s].min_frames;
+    earliest[s] = before;
+    latest[s] = num_frames - (total - before);
+  }
+  // delta[s][t]: best log-probability of states 0..s tiling [0, t).
+  std::vector<std::vector<double>> delta(num_states, std::vector<double>(static_cast<size_t>(num_frames) + 1, kLogZero));
+  std::vector<std::vector<int32_t>> length(num_states, std::vector<int32_t>(static_cast<size_t>(num_frames) + 1, 0));
+  for (size_t s = 0; s < num_states; ++s) {
+    const DurationState& d = states[s];
+    const int64_t max_d = capped ? static_cast<int64_t>(std::ceil(d.mean + 8 * std::sqrt(d.variance))) + 10 : num_frames;
+    const double log_norm = -0.5 * std::log(2 * M_PI * d.variance);
+    for (int64_t t = earliest[s]; t <= latest[s]; ++t) {
+      double best = kLogZero;
+      int32_t best_d = 0;
+      for (int64_t k = d.min_frames; k <= std::min(max_d, t); ++k) {
+        const double previous = s == 0 ? (t - k == 0 ? 0.0 : kLogZero) : delta[s - 1][static_cast<size_t>(t - k)];
+        if (previous == kLogZero) continue;
+        const double dk = static_cast<double>(k) - d.mean;
+        const double score = previous + log_norm - 0.5 * dk * dk / d.variance + c[s][static_cast<size_t>(t)] -
+                             c[s][static_cast<size_t>(t - k)];
+        if (score > best) best = score, best_d = static_cast<int32_t>(k);  // ties: the shortest
+      }
+      delta[s][static_cast<size_t>(t)] = best;
+      length[s][static_cast<size_t>(t)] = best_d;
+    }
+  }
+  if (delta[num_states - 1][static_cast<size_t>(num_frames)] == kLogZero) return std::nullopt;
+  Alignment out;
+  out.id = utterance.id;
+  out.log_likelihood = delta[num_states - 1][static_cast<size_t>(num_frames)];
+  int64_t t = num_frames;
+  for (size_t s = num_states; s-- > 0;) {
+    const int64_t k = length[s][static_cast<size_t>(t)];
+    out.states.push_back({states[s].segment, states[s].state, t - k, t});
+    t -= k;
+  }
+  std::reverse(out.states.begin(), out.states.end());
+  out.segments = utterance.segments;
+  for (LabelledSegment& g : out.segments) g.begin_frame = num_frames, g.end_frame = 0;
+  for (const AlignedState& a : out.states) {
+    LabelledSegment& g = out.segments[static_cast<size_t>(a.segment)];
+    g.begin_frame = std::min(g.begin_frame, a.begin_frame);
+    g.end_frame = std::max(g.end_frame, a.end_frame);
+  }
+  return out;
+}
+
+}  // namespace
+
+Alignment AlignFreeWithDurations(const HmmEvaluator& evaluator, const TrainingUtterance& utterance,
+                                 const AlignmentOptions& options) {
+  options.Check();
+  utterance.Check();
+  const std::vector<int> models = ModelIndices(evaluator.set(), utterance);
+  const std::string what = StrCat("utterance ", Quote(utterance.id));
+  if (utterance.segments.empty()) throw Error(StrCat(what, ": no labels to align"));
+  std::vector<DurationState> states;
+  int64_t needed = 0;
+  for (size_t k = 0; k < models.size(); ++k) {
+    const HmmModelSet::Model& m = evaluator.set().models[static_cast<size_t>(models[k])];
+    if (m.durations.size() != m.state_ids.size()) {
+      throw Error(StrCat(what, ": model ", Quote(m.name), " has no state durations; expected one per state (dur.mmf)"));
+    }
+    const int n = m.num_states();
+    const int min_frames = std::max(options.min_state_frames, (options.min_segment_frames + n - 1) / n);
+    for (int j = 0; j < n; ++j) {
+      const DurationGaussian& g = m.durations[static_cast<size_t>(j)];
+      states.push_back({static_cast<int>(k), j, m.state_ids[static_cast<size_t>(j)], min_frames, g.mean_frames,
+                        std::max(g.variance_frames, 1e-6)});
+      needed += min_frames;
+    }
+  }
+  if (needed > utterance.num_frames()) {
+    throw Error(StrCat(what, ": ", utterance.num_frames(), " frames are too few for its ", models.size(),
+                       " labels under ", MinimaText(options), " (every state visited): expected at least ", needed));
+  }
+  std::optional<Alignment> alignment = BestDurationPath(evaluator, utterance, states, true);
+  if (!alignment) alignment = BestDurationPath(evaluator, utterance, states, false);
+  if (!alignment) throw Error(StrCat(what, ": no state path through its labels' models"));
+  return std::move(*alignment);
+}
+
 AlignmentBatch AlignUtterances(const HmmEvaluator& evaluator, const std::vector<TrainingUtterance>& utterances,
                                AlignmentMode mode, const AlignmentOptions& options) {
   options.Check();
@@ -343,8 +457,17 @@ AlignmentBatch AlignUtterances(const HmmEvaluator& evaluator, const std::vector<
   ParallelFor(0, static_cast<int64_t>(utterances.size()), options.num_threads, [&](int64_t i) {
     const size_t u = static_cast<size_t>(i);
     try {
-      batch.alignments[u] = mode == AlignmentMode::kFree ? AlignFree(evaluator, utterances[u], options)
-                                                         : AlignInSegments(evaluator, utterances[u], options);
+      switch (mode) {
+        case AlignmentMode::kFree:
+          batch.alignments[u] = AlignFree(evaluator, utterances[u], options);
+          break;
+        case AlignmentMode::kFreeWithDurations:
+          batch.alignments[u] = AlignFreeWithDurations(evaluator, utterances[u], options);
+          break;
+        case AlignmentMode::kInSegments:
+          batch.alignments[u] = AlignInSegments(evaluator, utterances[u], options);
+          break;
+      }
     } catch (const Error& e) {
       messages[u] = StrCat(e.what(), "; skipped");
     }

@@ -107,7 +107,26 @@ Alignment AlignInSegments(const HmmEvaluator& evaluator, const TrainingUtterance
 Alignment AlignFree(const HmmEvaluator& evaluator, const TrainingUtterance& utterance,
                     const AlignmentOptions& options = {});
 
-enum class AlignmentMode { kInSegments, kFree };
+// Duration-weighted ("HSMM") unconstrained alignment (issue 6, part 5c):
+// the labels' models joined in sequence as in AlignFree(), but every
+// emitting state is visited once, in order, and lasts d frames with the
+// probability of its model's state-duration Gaussian
+// (HmmModelSet::Model::durations, as HTS trains them) instead of the
+// geometric duration its self loop implies; transition probabilities are not
+// used, skip arcs neither. The explicit-duration Viterbi
+//   δ_s(t) = max_d δ_{s-1}(t - d) + log N(d; m_s, v_s) + Σ_{τ = t-d}^{t-1} log b_s(o_τ)
+// over the concatenated states s is solved exactly for d in [d_min, d_max]:
+// d_min = max(min_state_frames, ⌈min_segment_frames / N_k⌉) (the segment
+// minimum spread over the model's N_k states, a little stricter than
+// AlignFree()'s), d_max = ⌈m_s + 8 √v_s⌉ + 10, and d_max = T where no
+// path fits within those. log_likelihood counts the emissions and the
+// duration log-densities. Masked frames emit with log-probability 0. Errors
+// as AlignFree(), and a label whose model has no durations is an error
+// naming it.
+Alignment AlignFreeWithDurations(const HmmEvaluator& evaluator, const TrainingUtterance& utterance,
+                                 const AlignmentOptions& options = {});
+
+enum class AlignmentMode { kInSegments, kFree, kFreeWithDurations };
 
 // Aligns every utterance (threads over utterances, options.num_threads).
 // An utterance that cannot be aligned (too short, no path) gets nullopt and

@@ -179,7 +179,7 @@ PhasingTrainingResult TrainPhasingModel(const std::vector<TrainingUtterance>& ut
     }
     std::optional<HmmEvaluator> evaluator;
     evaluator.emplace(with_phones ? models.phone_set : models.set);
-    const AlignmentBatch batch = AlignUtterances(*evaluator, model_labelled, AlignmentMode::kFree, alignment);
+    const AlignmentBatch batch = AlignUtterances(*evaluator, model_labelled, options.alignment_mode, alignment);
     evaluator.reset();
     for (const std::string& w : batch.warnings) result.warnings.push_back(StrCat("iteration ", iteration, ": ", w));
     // 2. Lags from the delays aligned - acoustic, keyed by triphone context.

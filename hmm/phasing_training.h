@@ -136,6 +136,9 @@ struct PhasingTrainingOptions {
   bool align_with_phones = true;
   // Minimum durations of the unconstrained alignment.
   AlignmentOptions alignment;
+  // Step 1's alignment: kFree (Viterbi on the HMMs' own transitions, the
+  // default) or kFreeWithDurations (HSMM: the states' duration Gaussians).
+  AlignmentMode alignment_mode = AlignmentMode::kFree;
   // Frames every training and synthesis segment keeps (>= training.num_states).
   int min_segment_frames = 3;
   // Phasing model estimation and the phone classes of its back-off.

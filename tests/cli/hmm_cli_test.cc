@@ -51,6 +51,11 @@ TEST_F(HmmCli, PhaseThenEvaluateAlignAndSynthesize) {
   const RunResult align = RunFacework("align " + corpus + " --models " + models + " --out " + (*dir_ / "aligned").string());
   ASSERT_EQ(align.status, 0) << align.out;
   EXPECT_FALSE(fs::is_empty(*dir_ / "aligned"));
+  const RunResult hsmm =
+      RunFacework("align " + corpus + " --models " + models + " --hsmm --out " + (*dir_ / "aligned_hsmm").string());
+  ASSERT_EQ(hsmm.status, 0) << hsmm.out;
+  EXPECT_EQ(std::distance(fs::directory_iterator(*dir_ / "aligned"), fs::directory_iterator()),
+            std::distance(fs::directory_iterator(*dir_ / "aligned_hsmm"), fs::directory_iterator()));
   const RunResult synth =
       RunFacework("synthesize " + corpus + " --models " + models + " --out " + (*dir_ / "synth").string());
   ASSERT_EQ(synth.status, 0) << synth.out;

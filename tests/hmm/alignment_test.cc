@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <functional>
 #include <limits>
 #include <string>
 #include <vector>
@@ -179,6 +180,103 @@ TEST(AlignFree, MinimumDurationsAreExact) {
     EXPECT_NEAR(a.log_likelihood, best, 1e-9 * std::abs(best)) << min_state << " " << min_segment;
     EXPECT_LT(a.log_likelihood, unconstrained.log_likelihood);
   }
+}
+
+// HSMM alignment: with the duration Gaussians of the sampling models it finds
+// the true boundaries as well as the Viterbi alignment does.
+TEST(AlignFreeWithDurations, RecoversTheTrueBoundaries) {
+  const HmmModelSet set = TrueModels();
+  const HmmEvaluator evaluator(set);
+  int64_t count = 0, within_two = 0;
+  double sum_abs = 0;
+  for (const SampledUtterance& s : Sample(set, 30, 8, 22)) {
+    const TrainingUtterance& u = s.utterance;
+    const Alignment a = AlignFreeWithDurations(evaluator, u);
+    ExpectWellFormed(u, a, AlignmentOptions());
+    ASSERT_EQ(a.states.size(), 3 * u.segments.size());  // every state once, in order
+    for (size_t i = 0; i < a.states.size(); ++i) {
+      EXPECT_EQ(a.states[i].segment, static_cast<int>(i / 3));
+      EXPECT_EQ(a.states[i].state, static_cast<int>(i % 3));
+    }
+    for (size_t k = 1; k < u.segments.size(); ++k) {
+      const int64_t error = a.segments[k].begin_frame - u.segments[k].begin_frame;
+      sum_abs += static_cast<double>(std::abs(error));
+      within_two += std::abs(error) <= 2 ? 1 : 0;
+      ++count;
+    }
+  }
+  EXPECT_LT(sum_abs / static_cast<double>(count), 0.6);
+  EXPECT_GE(static_cast<double>(within_two) / static_cast<double>(count), 0.95);
+}
+
+// The HSMM optimum is the best of all state-duration assignments (brute force
+// over every way of cutting a short utterance into its 6 states).
+TEST(AlignFreeWithDurations, IsExactAgainstEnumeration) {
+  const HmmModelSet set = TrueModels();
+  const HmmEvaluator evaluator(set);
+  const std::vector<SampledUtterance> sampled = Sample(set, 1, 2, 5);
+  TrainingUtterance u = sampled[0].utterance;
+  u.segments = {{u.segments[0].label, 0, 5}, {u.segments[1].label, 5, 12}};
+  u.features.conservativeResize(12, u.features.cols());
+  u.valid.assign(12, 1);
+  u.valid[7] = 0;  // a masked frame emits nothing
+  std::vector<int> ids;
+  std::vector<DurationGaussian> durations;
+  for (const LabelledSegment& g : u.segments) {
+    const HmmModelSet::Model& m = *set.Find(g.label);
+    for (int j = 0; j < 3; ++j) {
+      ids.push_back(m.state_ids[static_cast<size_t>(j)]);
+      durations.push_back(m.durations[static_cast<size_t>(j)]);
+    }
+  }
+  double best = -std::numeric_limits<double>::infinity();
+  std::vector<int> cut(7, 0), best_cut;
+  // Cut points 0 = c0 < c1 < ... < c6 = 12.
+  cut[6] = 12;
+  const std::function<void(int)> visit = [&](int s) {
+    if (s == 6) {
+      double score = 0;
+      for (int j = 0; j < 6; ++j) {
+        const double d = cut[j + 1] - cut[j], m = durations[j].mean_frames, v = durations[j].variance_frames;
+        score += -0.5 * std::log(2 * M_PI * v) - 0.5 * (d - m) * (d - m) / v;
+        for (int t = cut[j]; t < cut[j + 1]; ++t) {
+          if (u.valid[static_cast<size_t>(t)]) score += evaluator.LogDensity(ids[j], u.features.row(t).transpose());
+        }
+      }
+      if (score > best) best = score, best_cut = cut;
+      return;
+    }
+    for (int c = cut[s - 1] + 1; c <= 12 - (6 - s); ++c) {
+      cut[s] = c;
+      visit(s + 1);
+    }
+  };
+  visit(1);
+  AlignmentOptions options;
+  options.min_segment_frames = 1;
+  const Alignment a = AlignFreeWithDurations(evaluator, u, options);
+  EXPECT_NEAR(a.log_likelihood, best, 1e-9 * std::abs(best));
+  ASSERT_EQ(a.states.size(), 6u);
+  for (int j = 0; j < 6; ++j) EXPECT_EQ(a.states[static_cast<size_t>(j)].begin_frame, best_cut[static_cast<size_t>(j)]);
+}
+
+TEST(AlignFreeWithDurations, InvalidInputIsNamed) {
+  HmmModelSet set = TrueModels();
+  const std::vector<SampledUtterance> sampled = Sample(set, 2, 4, 9);
+  TrainingUtterance tiny = sampled[0].utterance;
+  tiny.features.conservativeResize(5, tiny.features.cols());
+  tiny.valid.resize(5);
+  tiny.segments = {{"_", 0, 2}, {"a", 2, 5}};  // 6 states need 6 frames
+  EXPECT_ERROR_CONTAINS(AlignFreeWithDurations(HmmEvaluator(set), tiny), "too few");
+  const AlignmentBatch batch = AlignUtterances(HmmEvaluator(set), {sampled[0].utterance, tiny, sampled[1].utterance},
+                                               AlignmentMode::kFreeWithDurations);
+  EXPECT_TRUE(batch.alignments[0] && batch.alignments[2] && !batch.alignments[1]);
+  EXPECT_EQ(batch.warnings.size(), 1u);
+  for (HmmModelSet::Model& m : set.models) {
+    if (m.name == "a") m.durations.clear();
+  }
+  EXPECT_ERROR_CONTAINS(AlignFreeWithDurations(HmmEvaluator(set), sampled[0].utterance),
+                        "model \"a\" has no state durations");
 }
 
 TEST(AlignInSegments, StaysInsideTheSegmentsAndIsViterbiPerSegment) {
