@@ -4,6 +4,12 @@
 // recall of visible beads, precision, centroid error (median, 95th
 // percentile) and single-core throughput, full frame and ROI mode.
 //   bench_detection_eval [--session DIR] [--frames N] [--no-baselines]
+//                        [--roi-min-slack PX] [--roi-slack-factor K] [--roi-gate-windows]
+//                        [--roi-refresh N]
+// ROI mode is chained on its own detections as tracking runs it (windows as
+// BeadTracker::PredictRois sizes them, lost beads looked for again, the
+// full frame searched every N frames, TrackSessionOptions::roi_refresh_frames
+// by default; those frames are scored and timed as full frames only).
 // A bead counts as visible when >= 50 % of it is; a detection of a bead less
 // visible than that is neither right nor wrong. The renderer's visible
 // fraction (ground_truth/projections) counts only what the face hides, not
@@ -30,6 +36,7 @@
 #include "capture/session.h"
 #include "capture/session_tracking.h"
 #include "core/error.h"
+#include "core/strings.h"
 #include "core/trajectory_io.h"
 #include "samples/bead_layout.h"
 #include "samples/session_generator.h"
@@ -160,14 +167,27 @@ int main(int argc, char** argv) {
   fs::path session_dir;
   int max_frames = 200;
   bool baselines = true;
+  TrackSessionOptions tracking_options;
+  bool gate_windows = false;
+  int refresh_frames = -1;  // -1: tracking's
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") {
       std::printf(
           "usage: bench_detection_eval [--session DIR] [--frames N] [--no-baselines]\n"
-          "  --session DIR    a session with ground_truth/ (default: a new one-utterance session)\n"
-          "  --frames N       frames per camera (default 200)\n"
-          "  --no-baselines   skip OpenCV's SimpleBlobDetector (its parameter grid takes minutes)\n");
+          "                            [--roi-min-slack PX] [--roi-slack-factor K] [--roi-gate-windows]\n"
+          "                            [--roi-refresh N]\n"
+          "  --session DIR         a session with ground_truth/ (default: a new one-utterance session)\n"
+          "  --frames N            frames per camera (default 200)\n"
+          "  --no-baselines        skip OpenCV's SimpleBlobDetector (its parameter grid takes minutes)\n"
+          "  --roi-min-slack PX    ROI windows of tracked beads: least room for the prediction error\n"
+          "                        (RoiWindowOptions::min_slack_px, default %.1f)\n"
+          "  --roi-slack-factor K  and room per px of the last prediction error (slack_factor, default %.1f)\n"
+          "  --roi-gate-windows    windows of tracked beads of the gate + margin, whatever their error (before)\n"
+          "  --roi-refresh N       ROI mode searches the full frame every N frames (default %d, tracking's;\n"
+          "                        0: never, only frame 0)\n",
+          tracking_options.roi_windows.min_slack_px, tracking_options.roi_windows.slack_factor,
+          tracking_options.roi_refresh_frames);
       return 0;
     } else if (a == "--no-baselines") {
       baselines = false;
@@ -175,6 +195,14 @@ int main(int argc, char** argv) {
       session_dir = argv[++i];
     } else if (a == "--frames" && i + 1 < argc) {
       max_frames = std::stoi(argv[++i]);
+    } else if (a == "--roi-min-slack" && i + 1 < argc) {
+      tracking_options.roi_windows.min_slack_px = std::stod(argv[++i]);
+    } else if (a == "--roi-refresh" && i + 1 < argc) {
+      refresh_frames = std::stoi(argv[++i]);
+    } else if (a == "--roi-gate-windows") {
+      gate_windows = true;
+    } else if (a == "--roi-slack-factor" && i + 1 < argc) {
+      tracking_options.roi_windows.slack_factor = std::stod(argv[++i]);
     } else {
       std::fprintf(stderr, "bench_detection_eval: unknown argument \"%s\" (see --help)\n", a.c_str());
       return 1;
@@ -229,7 +257,8 @@ int main(int argc, char** argv) {
     const double band_edges[kBands + 1] = {0.0, 0.5, 0.8, 0.95, 1.01};
     int64_t band_matches[kBands] = {}, band_far[kBands] = {};
     const BeadTrackerOptions tracker_options;
-    const TrackSessionOptions tracking_options;
+    tracking_options.Check();
+    if (refresh_frames < 0) refresh_frames = tracking_options.roi_refresh_frames;
     const BeadDetectorOptions& options = tracking_options.detector;
     cv::Mat work;  // the frame "just decoded", as in tracking
     for (size_t c = 0; c < cameras.size(); ++c) {
@@ -257,20 +286,21 @@ int main(int argc, char** argv) {
       for (size_t f = 0; f < views.size(); ++f) {
         found[f] = timed(views[f].image, &ours, &ours_cold, [&](const cv::Mat& m) { return detector.Detect(m); });
       }
-      // ROI mode as tracking uses it, chained on its own detections from
-      // frame 0's full frame: a window per bead found in frame f - 1, at its
-      // constant-velocity prediction (half size gate + margin) when the same
-      // colour was found within the gate in frame f - 2, else at its last
-      // position (one-frame gate + margin); and a window (re-acquisition
-      // gate + margin) at each bead of frame f - 2 lost in frame f - 1.
-      const double margin = tracking_options.roi_margin_px;
-      const int half_tracked = static_cast<int>(std::ceil(tracker_options.gate_px + margin));
-      const int half_one = static_cast<int>(std::ceil(tracker_options.gate_one_frame_px + margin));
-      const int half_lost = static_cast<int>(std::ceil(tracker_options.gate_reacquire_px + margin));
-      const auto window = [](const Eigen::Vector2d& centre, int half) {
-        return cv::Rect(static_cast<int>(std::lround(centre.x())) - half,
-                        static_cast<int>(std::lround(centre.y())) - half, 2 * half + 1, 2 * half + 1);
-      };
+      // ROI mode as tracking uses it (BeadTracker::PredictRois), chained on
+      // its own detections from frame 0's full frame, each linked to the
+      // nearest of its colour within the gate in the frame before (its
+      // track): a window per bead found in frame f - 1, at its
+      // constant-velocity prediction when it was found in frame f - 2 too
+      // (sized by TrackedRoiHalfSize: its extent plus room for the error of
+      // its last prediction, or the gate + margin when that error is not
+      // known), else at its last position (one-frame gate + margin); and a
+      // window (re-acquisition gate + margin) at the last position of each
+      // bead lost since, as the tracker predicts lost beads from the head
+      // (see Lost below).
+      const RoiWindowOptions& roi_options = tracking_options.roi_windows;
+      const int half_tracked = static_cast<int>(std::ceil(tracker_options.gate_px + roi_options.margin_px));
+      const int half_one = static_cast<int>(std::ceil(tracker_options.gate_one_frame_px + roi_options.margin_px));
+      const int half_lost = static_cast<int>(std::ceil(tracker_options.gate_reacquire_px + roi_options.margin_px));
       const auto nearest = [](const std::vector<BeadDetection>& in, const BeadDetection& d, double gate) {
         int best = -1;
         double best_d = gate;
@@ -280,29 +310,88 @@ int main(int argc, char** argv) {
         }
         return best;
       };
+      // A detection's track: the detection it continues in the frame before
+      // (or -1), the error of its constant-velocity prediction (NaN when the
+      // track is shorter than three frames) and its decaying maximum area.
+      struct Link {
+        int previous = -1;
+        double error_px = NAN;
+        double usual_area_px = 0.0;
+      };
+      std::vector<std::vector<Link>> links(views.size());
+      const auto link = [&](size_t f) {
+        links[f].assign(roi_found[f].size(), Link());
+        for (size_t i = 0; i < roi_found[f].size(); ++i) {
+          const BeadDetection& d = roi_found[f][i];
+          Link& l = links[f][i];
+          l.usual_area_px = d.area_px;
+          if (f == 0) continue;
+          l.previous = nearest(roi_found[f - 1], d, tracker_options.gate_px);
+          if (l.previous < 0) continue;
+          const Link& p = links[f - 1][l.previous];
+          l.usual_area_px = std::max(d.area_px, 0.995 * p.usual_area_px);
+          if (p.previous < 0) continue;
+          const Eigen::Vector2d predicted =
+              2.0 * roi_found[f - 1][l.previous].centre_px - roi_found[f - 2][p.previous].centre_px;
+          l.error_px = (d.centre_px - predicted).norm();
+        }
+      };
+      // Beads found in an earlier frame and not since: their last
+      // detection and the first frame that missed them.
+      struct Lost {
+        BeadDetection last;
+        size_t since;
+      };
+      std::vector<Lost> lost;
+      const auto is_refresh = [&](size_t f) {
+        return refresh_frames > 0 && f % static_cast<size_t>(refresh_frames) == 0;
+      };
       roi_found[0] = found[0];
-      int64_t window_px = 0;
+      link(0);
+      int64_t window_px = 0, roi_frames = 0;
       for (size_t f = 1; f < views.size(); ++f) {
+        if (is_refresh(f)) {
+          roi_found[f] = found[f];
+          lost.clear();
+          link(f);
+          continue;
+        }
+        ++roi_frames;
         std::vector<cv::Rect> windows;
         const std::vector<BeadDetection>& last = roi_found[f - 1];
-        for (const BeadDetection& d : last) {
-          const int p = f >= 2 ? nearest(roi_found[f - 2], d, tracker_options.gate_px) : -1;
-          if (p >= 0) {
-            windows.push_back(window(2.0 * d.centre_px - roi_found[f - 2][p].centre_px, half_tracked));
+        for (size_t i = 0; i < last.size(); ++i) {
+          const BeadDetection& d = last[i];
+          const Link& l = links[f - 1][i];
+          if (l.previous >= 0) {
+            const int half = gate_windows ? half_tracked
+                                          : TrackedRoiHalfSize(l.usual_area_px, d.roundness, l.error_px,
+                                                               tracker_options.gate_px, roi_options);
+            windows.push_back(RoiWindow(2.0 * d.centre_px - roi_found[f - 2][l.previous].centre_px, half));
           } else {
-            windows.push_back(window(d.centre_px, half_one));
+            windows.push_back(RoiWindow(d.centre_px, half_one));
           }
         }
         if (f >= 2) {
           for (const BeadDetection& d : roi_found[f - 2]) {
-            if (nearest(last, d, tracker_options.gate_px) < 0) windows.push_back(window(d.centre_px, half_lost));
+            if (nearest(last, d, tracker_options.gate_px) < 0) lost.push_back({d, f - 1});
           }
         }
+        // Lost beads are looked for until one of their colour is found
+        // within the re-acquisition gate, or until tracking would have
+        // searched the full frame again.
+        lost.erase(std::remove_if(lost.begin(), lost.end(),
+                                  [&](const Lost& l) {
+                                    return (refresh_frames > 0 && f - l.since >= static_cast<size_t>(refresh_frames)) ||
+                                           nearest(last, l.last, tracker_options.gate_reacquire_px) >= 0;
+                                  }),
+                   lost.end());
+        for (const Lost& l : lost) windows.push_back(RoiWindow(l.last.centre_px, half_lost));
         for (const cv::Rect& w : windows) window_px += w.area();
         roi_found[f] = timed(views[f].image, &ours_roi, &ours_roi_cold,
                              [&](const cv::Mat& m) { return detector.DetectInRois(m, windows); });
+        link(f);
       }
-      window_px_per_frame += static_cast<double>(window_px) / std::max<size_t>(1, views.size() - 1);
+      window_px_per_frame += static_cast<double>(window_px) / std::max<int64_t>(1, roi_frames);
       for (size_t f = 0; f < views.size(); ++f) {
         std::vector<Eigen::Vector2d> p, q;
         std::vector<int> k, l;
@@ -322,7 +411,7 @@ int main(int argc, char** argv) {
             }
           }
         }
-        if (f == 0) continue;
+        if (f == 0 || is_refresh(f)) continue;
         for (const BeadDetection& d : roi_found[f]) q.push_back(d.centre_px), l.push_back(d.colour);
         Match(views[f], q, l, bead_colour, &ours_roi, &ours_roi_face);
       }
@@ -401,9 +490,12 @@ int main(int argc, char** argv) {
     }
     std::printf(
         "  ROI %.1fx over full frame (frames just decoded, detector timed alone; windows %.0f px^2 a frame "
-        "before merging, %.1f %% of the frame)\n",
+        "before merging, %.1f %% of the frame; %s)\n",
         ours_roi.Fps() / ours.Fps(), window_px_per_frame,
-        100.0 * window_px_per_frame / (cameras[0][0].image.cols * cameras[0][0].image.rows));
+        100.0 * window_px_per_frame / (cameras[0][0].image.cols * cameras[0][0].image.rows),
+        refresh_frames > 0
+            ? StrCat("full frame every ", refresh_frames, " frames as in tracking, not in the ROI row").c_str()
+            : "full frame at frame 0 only");
     std::printf("  frames cold in memory: full frame %.0f frames/s, ROI %.0f frames/s, ROI %.1fx\n", ours_cold.Fps(),
                 ours_roi_cold.Fps(), ours_roi_cold.Fps() / ours_cold.Fps());
     std::printf("  ours, full frame, centroid error: wholly visible beads med %.3f p95 %.3f px (%zu), "

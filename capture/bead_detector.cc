@@ -28,6 +28,20 @@ constexpr double kTouchingConfidence = 0.7;
 // The largest blob box refined [px].
 constexpr int kMaxRefineBox = 64;
 
+// Bits a..b (0 <= a <= b <= 63) of a row mask.
+inline uint64_t RowBits(int a, int b) { return (~uint64_t{0} >> (63 - (b - a))) << a; }
+
+// Index of the lowest set bit of a non-zero mask.
+inline int LowestBit(uint64_t m) {
+#if defined(__GNUC__) || defined(__clang__)
+  return __builtin_ctzll(m);
+#else
+  int i = 0;
+  while ((m & 1) == 0) m >>= 1, ++i;
+  return i;
+#endif
+}
+
 double HueDistance(double a, double b) {
   const double d = std::fmod(std::abs(a - b), 360.0);
   return d > 180.0 ? 360.0 - d : d;
@@ -106,8 +120,6 @@ struct Scratch {
   std::vector<cv::Rect> rois;
   std::vector<int> row_begin;
   std::vector<cv::Range> pieces, spans;
-  std::vector<uint8_t> distance;  // a blob's box: chessboard distance to the blob, capped
-  std::vector<int8_t> colour;     // a blob's box: palette index, -1 none, -2 low chroma
 };
 
 Scratch& ThreadScratch() {
@@ -568,46 +580,61 @@ bool BeadDetector::RefineCentre(const cv::Mat& bgr, const void* runs_in, int roo
     x0 = std::min(x0, runs[k].x0), x1 = std::max(x1, runs[k].x1);
     y0 = std::min(y0, runs[k].y), y1 = std::max(y1, runs[k].y);
   }
-  // The blob's box with a margin, and each pixel's chessboard distance to
-  // the blob (capped at kTouchPx + 1): work in proportion to the blob.
+  // The blob's box with a margin, one bit a pixel per row (at most 64 wide),
+  // and its chessboard dilations by one and two pixels: OR of the rows within
+  // r of the horizontally dilated rows. Only the ring pixels are then read.
   const int bx0 = std::max(0, x0 - kTouchPx), bx1 = std::min(bgr.cols - 1, x1 + kTouchPx);
   const int by0 = std::max(0, y0 - kTouchPx), by1 = std::min(bgr.rows - 1, y1 + kTouchPx);
   const int w = bx1 - bx0 + 1, h = by1 - by0 + 1;
   if (w > kMaxRefineBox || h > kMaxRefineBox) return false;
-  std::vector<uint8_t>& dist = ThreadScratch().distance;
-  dist.assign(w * h, kTouchPx + 1);
-  // Each run marks the rows within r of it, r - 1 of r pixels wider, as
-  // within r (a chessboard dilation run by run), from the outer ring in.
-  for (int r = kTouchPx; r >= 0; --r) {
-    for (int k = root; k >= 0; k = runs[k].next) {
-      const int u0 = std::max(0, runs[k].x0 - r - bx0), u1 = std::min(w - 1, runs[k].x1 + r - bx0);
-      for (int v = std::max(0, runs[k].y - r - by0); v <= std::min(h - 1, runs[k].y + r - by0); ++v) {
-        std::fill(dist.begin() + v * w + u0, dist.begin() + v * w + u1 + 1, static_cast<uint8_t>(r));
-      }
-    }
+  static_assert(kMaxRefineBox <= 64 && kTouchPx == 2 && kRingPx == 1, "one 64-bit mask a row, rings of 1 and 2 px");
+  uint64_t blob[kMaxRefineBox], wide1[kMaxRefineBox], wide2[kMaxRefineBox];
+  std::fill(blob, blob + h, uint64_t{0});
+  for (int k = root; k >= 0; k = runs[k].next) blob[runs[k].y - by0] |= RowBits(runs[k].x0 - bx0, runs[k].x1 - bx0);
+  const uint64_t in_box = RowBits(0, w - 1);
+  for (int v = 0; v < h; ++v) {
+    wide1[v] = blob[v] | blob[v] << 1 | blob[v] >> 1;
+    wide2[v] = (wide1[v] | wide1[v] << 1 | wide1[v] >> 1) & in_box;
+    wide1[v] &= in_box;
   }
   // The blob's own pixels are in its moments already (the root's, summed).
   const int own = runs[root].colour;
+  const int min_chroma = options_.min_chroma;
   double sw = runs[root].m.w, sx = runs[root].m.wx, sy = runs[root].m.wy;
-  *touching = false;
-  for (int y = 0; y < h; ++y) {
-    const uint8_t* row = bgr.ptr<uint8_t>(by0 + y) + 3 * bx0;
-    const uint8_t* d = dist.data() + y * w;
-    for (int x = 0; x < w; ++x) {
-      if (d[x] == 0 || d[x] > kTouchPx) continue;
+  bool touch = false;
+  for (int v = 0; v < h; ++v) {
+    uint64_t near1 = wide1[v], near2 = wide2[v];
+    if (v > 0) near1 |= wide1[v - 1], near2 |= wide2[v - 1];
+    if (v > 1) near2 |= wide2[v - 2];
+    if (v + 1 < h) near1 |= wide1[v + 1], near2 |= wide2[v + 1];
+    if (v + 2 < h) near2 |= wide2[v + 2];
+    const uint64_t ring = near1 & ~blob[v];
+    // Pixels two away only tell whether another colour touches: once one
+    // does, the ring alone is left to read.
+    uint64_t todo = touch ? ring : near2 & ~blob[v];
+    const uint8_t* row = bgr.ptr<uint8_t>(by0 + v) + 3 * bx0;
+    while (todo != 0) {
+      const int x = LowestBit(todo);
+      todo &= todo - 1;
       const uint8_t* p = row + 3 * x;
       const int mx = std::max({p[0], p[1], p[2]}), chroma = mx - std::min({p[0], p[1], p[2]});
       if (chroma < kRingMinChroma) continue;
+      const bool in_ring = (ring >> x) & 1;
+      if (!in_ring && chroma < min_chroma) continue;
       const int colour = ColourOf(p[0], p[1], p[2], mx, chroma);
       if (colour != own) {
-        *touching |= colour >= 0 && chroma >= options_.min_chroma;
+        if (colour >= 0 && chroma >= min_chroma && !touch) {
+          touch = true;
+          todo &= ring;
+        }
         continue;
       }
-      if (d[x] > kRingPx) continue;
+      if (!in_ring) continue;
       const double weight = PixelWeight(mx, chroma);
-      sw += weight, sx += weight * (bx0 + x), sy += weight * (by0 + y);
+      sw += weight, sx += weight * (bx0 + x), sy += weight * (by0 + v);
     }
   }
+  *touching = touch;
   if (sw <= 0) return false;
   *centre = Eigen::Vector2d(sx / sw, sy / sw);
   return true;

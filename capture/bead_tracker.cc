@@ -23,6 +23,25 @@ void BeadTrackerOptions::Check() const {
   if (!(min_area_fraction >= 0 && min_area_fraction < 1)) throw Error("tracking: min_area_fraction in [0, 1)");
 }
 
+void RoiWindowOptions::Check() const {
+  if (!(margin_px >= 0)) throw Error("tracking: ROI margin_px must be >= 0");
+  if (!(min_slack_px >= 0)) throw Error("tracking: ROI min_slack_px must be >= 0");
+  if (!(slack_factor >= 0)) throw Error("tracking: ROI slack_factor must be >= 0");
+}
+
+int TrackedRoiHalfSize(double area_px, double roundness, double error_px, double gate_px,
+                       const RoiWindowOptions& options) {
+  if (!(area_px > 0) || !std::isfinite(error_px)) return static_cast<int>(std::ceil(gate_px + options.margin_px));
+  const double extent = std::sqrt(area_px / (M_PI * std::max(roundness, 0.35))) + 1.0;
+  const double slack = std::clamp(options.slack_factor * error_px, std::min(options.min_slack_px, gate_px), gate_px);
+  return static_cast<int>(std::ceil(extent + slack));
+}
+
+cv::Rect RoiWindow(const Eigen::Vector2d& centre_px, int half) {
+  return cv::Rect(static_cast<int>(std::lround(centre_px.x())) - half,
+                  static_cast<int>(std::lround(centre_px.y())) - half, 2 * half + 1, 2 * half + 1);
+}
+
 BeadTracker::BeadTracker(std::vector<Camera> cameras, std::vector<TrackedBeadSpec> beads, BeadTrackerOptions options)
     : cameras_(std::move(cameras)), beads_(std::move(beads)), options_(std::move(options)) {
   options_.Check();
@@ -32,6 +51,8 @@ BeadTracker::BeadTracker(std::vector<Camera> cameras, std::vector<TrackedBeadSpe
     s.last_px.assign(cameras_.size(), Eigen::Vector2d::Constant(NAN));
     s.previous_px = s.last_px;
     s.usual_area_px.assign(cameras_.size(), 0.0);
+    s.last_error_px.assign(cameras_.size(), NAN);
+    s.last_roundness.assign(cameras_.size(), 0.0);
   }
 }
 
@@ -124,6 +145,9 @@ FrameLabels BeadTracker::Track(int64_t frame, const std::vector<std::vector<Bead
   for (int b = 0; b < num_beads; ++b) predicted[b] = Predict(b);
 
   // 2. Per camera: a gated, colour-constrained minimum-cost assignment.
+  // The 2-D constant-velocity predictions, per camera and bead (NaN: none).
+  std::vector<std::vector<Eigen::Vector2d>> tracked_px(
+      num_cameras, std::vector<Eigen::Vector2d>(num_beads, Eigen::Vector2d::Constant(NAN)));
   for (int c = 0; c < num_cameras; ++c) {
     const Camera& camera = cameras_[c];
     const std::vector<BeadDetection>& found = detections[c];
@@ -137,6 +161,7 @@ FrameLabels BeadTracker::Track(int64_t frame, const std::vector<std::vector<Bead
       double gate = options_.gate_px;
       if (s.last_px[c].allFinite() && s.previous_px[c].allFinite()) {
         pixel = 2.0 * s.last_px[c] - s.previous_px[c];
+        tracked_px[c][b] = *pixel;
       } else if (predicted[b]) {
         pixel = camera.Project(predicted[b]->first);
         gate = predicted[b]->second;
@@ -244,6 +269,8 @@ FrameLabels BeadTracker::Track(int64_t frame, const std::vector<std::vector<Bead
       s.previous_px[c] = s.last_px[c];
       const int d = out.labels[c][b];
       s.last_px[c] = d >= 0 ? detections[c][d].centre_px : Eigen::Vector2d::Constant(NAN);
+      s.last_error_px[c] = d >= 0 && tracked_px[c][b].allFinite() ? (s.last_px[c] - tracked_px[c][b]).norm() : NAN;
+      s.last_roundness[c] = d >= 0 ? detections[c][d].roundness : 0.0;
     }
     s.previous = s.last;
     s.last.reset();
@@ -255,18 +282,26 @@ FrameLabels BeadTracker::Track(int64_t frame, const std::vector<std::vector<Bead
   return out;
 }
 
-std::vector<std::vector<cv::Rect>> BeadTracker::PredictRois(double margin_px) const {
+std::vector<std::vector<cv::Rect>> BeadTracker::PredictRois(const RoiWindowOptions& options) const {
   std::vector<std::vector<cv::Rect>> rois(cameras_.size());
   if (!labelled_) return rois;
   for (size_t b = 0; b < beads_.size(); ++b) {
+    const BeadState& s = state_[b];
     const std::optional<std::pair<Eigen::Vector3d, double>> p = Predict(static_cast<int>(b));
-    if (!p) continue;
-    const int half = static_cast<int>(std::ceil(p->second + margin_px));
     for (size_t c = 0; c < cameras_.size(); ++c) {
-      const std::optional<Eigen::Vector2d> pixel = cameras_[c].Project(p->first);
+      // Where Track will look for the bead, and how sure that is.
+      std::optional<Eigen::Vector2d> pixel;
+      int half = 0;
+      if (s.last_px[c].allFinite() && s.previous_px[c].allFinite()) {
+        pixel = 2.0 * s.last_px[c] - s.previous_px[c];
+        half = TrackedRoiHalfSize(s.usual_area_px[c], s.last_roundness[c], s.last_error_px[c], options_.gate_px,
+                                  options);
+      } else if (p) {
+        pixel = cameras_[c].Project(p->first);
+        half = static_cast<int>(std::ceil(p->second + options.margin_px));
+      }
       if (!pixel || !cameras_[c].InImage(*pixel, -half)) continue;
-      const int x = static_cast<int>(std::lround(pixel->x())), y = static_cast<int>(std::lround(pixel->y()));
-      rois[c].emplace_back(x - half, y - half, 2 * half + 1, 2 * half + 1);
+      rois[c].push_back(RoiWindow(*pixel, half));
     }
   }
   return rois;

@@ -54,6 +54,39 @@ struct BeadTrackerOptions {
   void Check() const;
 };
 
+// Sizes of the windows around predicted beads in which the next frame is
+// searched (ROI detection, BeadTracker::PredictRois). A window is a square of
+// 2 half + 1 px centred on the rounded predicted pixel; the blob of a bead
+// must lie wholly inside for the detector to find it as in the full frame.
+// A bead labelled in the last three frames of a camera has a 2-D
+// constant-velocity prediction whose last error e is known; its window is
+//   half = ceil(extent + clamp(slack_factor e, min_slack_px, gate)),
+//   extent = sqrt(A / (pi max(roundness, 0.35))) + 1,
+// the major semi-axis of an ellipse of the bead's usual area A (its decaying
+// maximum, so a blob that a window cut does not shrink the next window) and
+// its last roundness, plus half a pixel for the rim pixels the ellipse of
+// equal area leaves out and half a pixel for the rounding of the window's
+// centre. Every other bead (a
+// prediction of unknown error, from one frame or from 3-D) gets
+// half = ceil(gate + margin_px) with that prediction's gate.
+struct RoiWindowOptions {
+  double margin_px = 6.0;     // beyond the gate, for predictions of unknown error [px]
+  double min_slack_px = 1.0;  // least room for the error of a 2-D constant-velocity prediction [px]
+  double slack_factor = 3.0;  // room per px of that prediction's last error
+  void Check() const;
+};
+
+// Half size [px] of the window of a bead tracked in 2-D (see
+// RoiWindowOptions): its usual area [px^2] and last roundness, the last
+// error of its constant-velocity prediction [px] and the tracker's gate for
+// such predictions [px]. Without an area (<= 0) or a finite error, the
+// window of a prediction of unknown error: ceil(gate + margin_px).
+int TrackedRoiHalfSize(double area_px, double roundness, double error_px, double gate_px,
+                       const RoiWindowOptions& options);
+
+// The square window of half size `half` [px] around a pixel (rounded).
+cv::Rect RoiWindow(const Eigen::Vector2d& centre_px, int half);
+
 // Why the tracker reports an observation.
 struct TrackingEvent {
   enum class Kind {
@@ -107,9 +140,11 @@ class BeadTracker {
   FrameLabels Track(int64_t frame, const std::vector<std::vector<BeadDetection>>& detections);
 
   // Windows around each bead's predicted pixel for the next frame, per camera
-  // (ROI detection), with `margin_px` beyond the gate. Empty lists until the
-  // tracker is labelled.
-  std::vector<std::vector<cv::Rect>> PredictRois(double margin_px) const;
+  // (ROI detection), sized as RoiWindowOptions describes: at the 2-D
+  // constant-velocity prediction Track uses where the bead was labelled in
+  // that camera in the last two frames, else at the projection of its 3-D
+  // prediction. Empty lists until the tracker is labelled.
+  std::vector<std::vector<cv::Rect>> PredictRois(const RoiWindowOptions& options) const;
 
   bool labelled() const { return labelled_; }
   const std::vector<TrackingEvent>& events() const { return events_; }
@@ -124,6 +159,10 @@ class BeadTracker {
     // Per camera: the labelled pixel at t-1 and t-2 (NaN when not labelled).
     std::vector<Eigen::Vector2d> last_px, previous_px;
     std::vector<double> usual_area_px;  // per camera, 0 until seen
+    // Per camera: how far the labelled pixel at t-1 was from its 2-D
+    // constant-velocity prediction (NaN: not labelled or not so predicted),
+    // and the roundness of that detection.
+    std::vector<double> last_error_px, last_roundness;
   };
   // The prediction of one bead and its gate, or nullopt.
   std::optional<std::pair<Eigen::Vector3d, double>> Predict(int bead) const;

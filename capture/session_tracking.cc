@@ -75,7 +75,7 @@ void TrackSessionOptions::Check() const {
   if (colour_learning_frames < 1) throw Error("tracking: colour_learning_frames must be >= 1");
   if (batch_frames < 1) throw Error("tracking: batch_frames must be >= 1");
   if (roi_refresh_frames < 1) throw Error("tracking: roi_refresh_frames must be >= 1");
-  if (!(roi_margin_px >= 0)) throw Error("tracking: roi_margin_px must be >= 0");
+  roi_windows.Check();
 }
 
 std::vector<std::string> TrackChannelNames(const std::vector<std::string>& bead_ids) {
@@ -177,7 +177,7 @@ SessionTracks TrackSession(const Session& session, const Calibration& calibratio
     for (int64_t f = 0; f < num_frames; ++f) {
       job.ThrowIfCancelled();
       const bool full = !tracker.labelled() || f % options.roi_refresh_frames == 0;
-      const std::vector<std::vector<cv::Rect>> rois = tracker.PredictRois(options.roi_margin_px);
+      const std::vector<std::vector<cv::Rect>> rois = tracker.PredictRois(options.roi_windows);
       std::vector<std::vector<BeadDetection>> found(num_cameras);
       ParallelFor(0, num_cameras, threads, [&](int64_t c) {
         const cv::Mat image = readers[c]->Read(f);

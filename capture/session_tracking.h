@@ -31,7 +31,7 @@ struct TrackSessionOptions {
   // one, in parallel over cameras only.
   bool roi = false;
   int roi_refresh_frames = 25;
-  double roi_margin_px = 6.0;
+  RoiWindowOptions roi_windows;  // the windows' sizes
   // Cameras with different frame counts are an error unless this is set:
   // then only the frames every camera has are tracked.
   bool truncate_to_shortest = false;

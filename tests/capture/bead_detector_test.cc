@@ -2,8 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <random>
 
+#include "capture/bead_tracker.h"
 #include "core/error.h"
 #include "core/parallel.h"
 #include "samples/bead_layout.h"
@@ -124,6 +127,58 @@ TEST(BeadDetector, RoiModeFindsWhatTheFullFrameFinds) {
   }
   EXPECT_TRUE(detector.DetectInRois(f.image, {}).empty());
   EXPECT_TRUE(detector.DetectInRois(f.image, {cv::Rect(-50, -50, 10, 10)}).empty());
+}
+
+TEST(TrackedRoiHalfSize, FromTheBeadsExtentAndItsPredictionError) {
+  RoiWindowOptions options;
+  options.margin_px = 6.0;
+  options.min_slack_px = 1.5;
+  options.slack_factor = 3.0;
+  const double disc = M_PI * 3.0 * 3.0;  // a disc of radius 3 px: extent 4 px
+  EXPECT_EQ(TrackedRoiHalfSize(disc, 1.0, 0.1, 5.0, options), 6);   // 4 + 1.5
+  EXPECT_EQ(TrackedRoiHalfSize(disc, 1.0, 1.0, 5.0, options), 7);   // 4 + 3
+  EXPECT_EQ(TrackedRoiHalfSize(disc, 1.0, 10.0, 5.0, options), 9);  // the slack stops at the gate
+  // An ellipse of the same area and roundness 0.5: major semi-axis 3 sqrt(2).
+  EXPECT_EQ(TrackedRoiHalfSize(disc, 0.5, 0.1, 5.0, options), static_cast<int>(std::ceil(3 * std::sqrt(2.0) + 2.5)));
+  // Unknown error or size: the gate and the margin.
+  EXPECT_EQ(TrackedRoiHalfSize(disc, 1.0, NAN, 5.0, options), 11);
+  EXPECT_EQ(TrackedRoiHalfSize(0.0, 1.0, 0.1, 5.0, options), 11);
+  EXPECT_EQ(RoiWindow(Eigen::Vector2d(10.4, 20.6), 5), cv::Rect(5, 16, 11, 11));
+  RoiWindowOptions bad;
+  bad.min_slack_px = -1;
+  EXPECT_THROW(bad.Check(), Error);
+}
+
+TEST(BeadDetector, RoiModeInWindowsSizedFromTheBeads) {
+  // Windows of TrackedRoiHalfSize around exact predictions hold each blob
+  // whole, so they find what the full frame finds, at a fraction of the area
+  // of windows sized from the gate.
+  const Frame f = Render(-15.0, 0.6, 6);
+  const BeadDetector detector = MakeDetector(f);
+  const std::vector<BeadDetection> full = detector.Detect(f.image);
+  ASSERT_GT(full.size(), 50u);
+  std::vector<cv::Rect> windows;
+  int64_t area = 0;
+  const RoiWindowOptions options;
+  for (const BeadDetection& d : full) {
+    windows.push_back(RoiWindow(d.centre_px, TrackedRoiHalfSize(d.area_px, d.roundness, 0.0, 5.0, options)));
+    area += windows.back().area();
+  }
+  EXPECT_LT(area, full.size() * 23 * 23 / 2);
+  const std::vector<BeadDetection> roi = detector.DetectInRois(f.image, windows);
+  ASSERT_EQ(roi.size(), full.size());
+  for (const BeadDetection& d : full) {
+    const BeadDetection* best = nullptr;
+    for (const BeadDetection& e : roi) {
+      if (!best || (e.centre_px - d.centre_px).norm() < (best->centre_px - d.centre_px).norm()) best = &e;
+    }
+    EXPECT_LT((best->centre_px - d.centre_px).norm(), 1e-9);
+    EXPECT_EQ(best->colour, d.colour);
+    // The seeds' parity after a window's edge can differ from the full
+    // frame's: a lone pixel of the bead's rim may then join the blob or only
+    // its ring, which weighs it alike (the same centre), not in its area.
+    EXPECT_NEAR(best->area_px, d.area_px, 2.0);
+  }
 }
 
 // A grey image with anti-aliased discs (4 x 4 supersampled) of one colour;
