@@ -7,9 +7,12 @@
 // noise of 0.1 mm per coordinate (about what triangulation leaves, see
 // docs/RESULTS.md); the model is learnt on the training utterances and
 // evaluated on the test ones.
-//   bench_guided_pca_eval [--corpus DIR] [--noise-mm S]
+//   bench_guided_pca_eval [--corpus DIR] [--noise-mm S] [--recipe FILE (default: DefaultGuidedPcaRecipe)]
+//                         [--phone-set FILE (phone classes for the recipe's frame subsets;
+//                          default samples/data/french_speaker.json)]
 #include <Eigen/Eigenvalues>
 #include <Eigen/QR>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -20,7 +23,10 @@
 #include "core/json_reader.h"
 #include "core/random.h"
 #include "core/trajectory_io.h"
+#include "core/strings.h"
 #include "fitting/guided_pca.h"
+#include "segmentation/phone_classes.h"
+#include "segmentation/tier_io.h"
 
 namespace fs = std::filesystem;
 using namespace facework;
@@ -30,21 +36,38 @@ namespace {
 struct DataSet {
   Eigen::MatrixXd beads;   // frames x 3M, noisy
   Eigen::MatrixXd clean;   // frames x 3M
-  Eigen::MatrixXd params;  // frames x 6
+  Eigen::MatrixXd params;  // frames x the generator's parameters (FaceParamNames order: 6 speech + smile)
+  std::vector<std::string> frame_class;  // per frame, from the acoustic labels ("" outside them)
 };
+
+// Each frame's phone class from an utterance's acoustic phone tier.
+void AppendClasses(DataSet* s, const Trajectory& beads, const IntervalTier& phones, const PhoneClassMap& classes) {
+  for (int64_t f = 0; f < beads.num_frames(); ++f) {
+    const double t = beads.time_base().SecondsAt(static_cast<double>(f));
+    std::string c;
+    for (const Interval& i : phones.intervals()) {
+      if (t >= i.start_s && t < i.end_s) {
+        const auto it = classes.find(i.label);
+        if (it != classes.end()) c = it->second;
+        break;
+      }
+    }
+    s->frame_class.push_back(c);
+  }
+}
 
 void Append(DataSet* s, const Trajectory& beads, const Trajectory& params, Rng* rng, double noise_m) {
   const int64_t start = s->beads.rows();
   const int64_t n = beads.num_frames();
   s->beads.conservativeResize(start + n, beads.num_channels());
   s->clean.conservativeResize(start + n, beads.num_channels());
-  s->params.conservativeResize(start + n, 6);
+  s->params.conservativeResize(start + n, params.num_channels());
   for (int64_t f = 0; f < n; ++f) {
     for (int c = 0; c < beads.num_channels(); ++c) {
       s->clean(start + f, c) = beads.value(f, c);
       s->beads(start + f, c) = beads.value(f, c) + noise_m * rng->Normal();
     }
-    for (int p = 0; p < 6; ++p) s->params(start + f, p) = params.value(f, p);
+    for (int p = 0; p < params.num_channels(); ++p) s->params(start + f, p) = params.value(f, p);
   }
 }
 
@@ -57,11 +80,15 @@ double Correlation(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
 
 int main(int argc, char** argv) {
   fs::path corpus = "build/demo/corpus";
+  fs::path recipe_file;
+  fs::path phone_set = "samples/data/french_speaker.json";
   double noise_mm = 0.1;
   for (int i = 1; i + 1 < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--corpus") corpus = argv[++i];
     if (a == "--noise-mm") noise_mm = std::stod(argv[++i]);
+    if (a == "--recipe") recipe_file = argv[++i];
+    if (a == "--phone-set") phone_set = argv[++i];
   }
   try {
     const nlohmann::json index = JsonValue::ParseFile(corpus / "corpus.json");
@@ -70,13 +97,24 @@ int main(int argc, char** argv) {
     for (const auto& b : layout["beads"]) {
       beads.push_back({b["id"], b["name"], b["colour"], b["region"], b["rigid"], std::nullopt});
     }
+    const std::vector<GuidedPcaStep> recipe =
+        recipe_file.empty() ? DefaultGuidedPcaRecipe(beads) : ReadGuidedPcaRecipe(recipe_file, beads);
+    const PhoneClassMap classes = ReadPhoneClasses(phone_set);
     DataSet train, test;
+    std::vector<std::string> true_names;
     Rng rng(7);
     for (const auto& u : index["utterances"]) {
       const std::string id = u["id"];
       const Trajectory b = ReadTrajectory(corpus / "ground_truth" / "beads_head" / (id + ".ftraj"));
       const Trajectory p = ReadTrajectory(corpus / "ground_truth" / "params" / (id + ".ftraj"));
-      Append(u["set"] == "train" ? &train : &test, b, p, &rng, noise_mm * 1e-3);
+      if (true_names.empty()) true_names = p.channel_names();
+      if (p.channel_names() != true_names) throw Error(StrCat(id, ": the true parameters' channels differ"));
+      DataSet* set = u["set"] == "train" ? &train : &test;
+      Append(set, b, p, &rng, noise_mm * 1e-3);
+      const TierDocument labels = ReadTiers(corpus / std::string(u["labels"]));
+      const IntervalTier* phones = labels.FindIntervalTier("phones");
+      if (phones == nullptr) throw Error(StrCat(std::string(u["labels"]), ": expected a tier \"phones\""));
+      AppendClasses(set, b, *phones, classes);
     }
     const std::vector<std::string> names = {"jaw_open",  "jaw_advance", "lip_rounding",
                                             "upper_lip", "lower_lip",   "throat"};
@@ -89,7 +127,7 @@ int main(int argc, char** argv) {
     std::printf("guided PCA on %s: %lld train frames, %lld test frames, %zu beads, noise %.2f mm\n", corpus.c_str(),
                 static_cast<long long>(train.beads.rows()), static_cast<long long>(test.beads.rows()), beads.size(),
                 noise_mm);
-    const GuidedPcaModel model = FitGuidedPca(train.beads, DefaultGuidedPcaRecipe(beads));
+    const GuidedPcaModel model = FitGuidedPca(train.beads, recipe, train.frame_class);
     std::printf("  recipe:");
     for (const std::string& n : model.names) std::printf(" %s", n.c_str());
     std::printf("\n");
@@ -103,22 +141,36 @@ int main(int argc, char** argv) {
     std::printf(
         "  parameter        variance   |r| guided PCA   |r| plain PCA (best component)   |r| guided vs the truth "
         "decorrelated from earlier steps   target |r| >= 0.97\n");
+    // The generator's channel of each recipe step (by name), -1 if none.
+    std::vector<int> truth_of_step;
+    for (const std::string& n : model.names) {
+      const auto it = std::find(true_names.begin(), true_names.end(), n);
+      truth_of_step.push_back(it == true_names.end() ? -1 : static_cast<int>(it - true_names.begin()));
+    }
     for (int k = 0; k < 6; ++k) {
+      const int truth = static_cast<int>(std::find(true_names.begin(), true_names.end(), names[k]) - true_names.begin());
       double best = 0.0;
-      for (int j = 0; j < 6; ++j) best = std::max(best, std::abs(Correlation(pca_scores.col(j), test.params.col(k))));
+      for (Eigen::Index j = 0; j < pca_scores.cols(); ++j) {
+        best = std::max(best, std::abs(Correlation(pca_scores.col(j), test.params.col(truth))));
+      }
       const int step = model_index(model, names[k]);
-      // The true parameter with what the earlier steps' true parameters
-      // predict of it removed (least squares): what a step-by-step method
-      // recovers when the true parameters are correlated.
-      Eigen::VectorXd decorrelated = test.params.col(k).array() - test.params.col(k).mean();
-      if (k > 0) {
-        Eigen::MatrixXd earlier = test.params.leftCols(k);
+      // The true parameter with what the true parameters of the recipe's
+      // earlier steps predict of it removed (least squares): what a
+      // step-by-step method recovers when the true parameters are correlated.
+      Eigen::VectorXd decorrelated = test.params.col(truth).array() - test.params.col(truth).mean();
+      std::vector<int> earlier_truth;
+      for (int j = 0; j < step; ++j) {
+        if (truth_of_step[static_cast<size_t>(j)] >= 0) earlier_truth.push_back(truth_of_step[static_cast<size_t>(j)]);
+      }
+      if (!earlier_truth.empty()) {
+        Eigen::MatrixXd earlier(test.params.rows(), static_cast<Eigen::Index>(earlier_truth.size()));
+        for (size_t j = 0; j < earlier_truth.size(); ++j) earlier.col(static_cast<Eigen::Index>(j)) = test.params.col(earlier_truth[j]);
         earlier.rowwise() -= earlier.colwise().mean();
         decorrelated -= earlier * earlier.colPivHouseholderQr().solve(decorrelated);
       }
       std::printf("  %-14s %8.1f %%   %10.4f   %10.4f   %10.4f\n", names[k].c_str(),
-                  100.0 * model.variance_explained[step], std::abs(Correlation(a.col(step), test.params.col(k))), best,
-                  std::abs(Correlation(a.col(step), decorrelated)));
+                  100.0 * model.variance_explained[step], std::abs(Correlation(a.col(step), test.params.col(truth))),
+                  best, std::abs(Correlation(a.col(step), decorrelated)));
     }
     // Reconstruction of the lower-face beads (not rigid, not forehead/nose/temple).
     const Eigen::MatrixXd rebuilt = (a * model.loadings).rowwise() + model.mean.transpose();

@@ -158,6 +158,9 @@ std::vector<GuidedPcaStep> DefaultGuidedPcaRecipe(const std::vector<BeadSpec>& b
   add("jaw_open", of({"chin", "jaw"}, "jaw_open"));
   add("jaw_advance", of({"chin", "jaw"}, "jaw_advance"));
   add("lip_rounding", of({"upper_lip", "lower_lip", "lip_corner"}, "lip_rounding"));
+  if (std::any_of(beads.begin(), beads.end(), [](const BeadSpec& b) { return b.region == "cheek"; })) {
+    add("smile", of({"cheek"}, "smile"));
+  }
   add("upper_lip", of({"upper_lip"}, "upper_lip"));
   add("lower_lip", of({"lower_lip"}, "lower_lip"));
   add("throat", of({"throat"}, "throat"));

@@ -60,8 +60,11 @@ Eigen::MatrixXd GuidedPcaParameters(const GuidedPcaModel& model, const Eigen::Ma
 
 // The default recipe on a session's beads (by region): jaw opening and jaw
 // advance from the chin and jaw beads, lip rounding from the lips and their
-// corners, then upper lip, lower lip, throat, each on all frames. An Error
-// names a region with no bead.
+// corners, then the smile from the cheek beads (an expression component, as
+// the paper's model has; without it the small lip and throat components
+// take the smile's share of the lips), upper lip, lower lip, throat, each on
+// all frames. Without cheek beads the smile step is left out. An Error names
+// another region with no bead.
 std::vector<GuidedPcaStep> DefaultGuidedPcaRecipe(const std::vector<BeadSpec>& beads);
 
 // A recipe file (JSON): {"steps": [{"name": "...",
