@@ -74,6 +74,16 @@ std::string MinimaText(const AlignmentOptions& options) {
 
 // The Viterbi on the expanded lattice described in alignment.h. Occurrence
 // k may only be occupied at frames [ranges[k].first, ranges[k].second).
+// The checks every alignment starts with; the model index of each label.
+std::vector<int> CheckedModels(const HmmEvaluator& evaluator, const TrainingUtterance& utterance,
+                               const AlignmentOptions& options) {
+  options.Check();
+  utterance.Check();
+  std::vector<int> models = ModelIndices(evaluator.set(), utterance);
+  if (utterance.segments.empty()) throw Error(StrCat("utterance ", Quote(utterance.id), ": no labels to align"));
+  return models;
+}
+
 std::optional<Alignment> BestPath(const HmmEvaluator& evaluator, const TrainingUtterance& utterance,
                                   const std::vector<int>& models,
                                   const std::vector<std::pair<int64_t, int64_t>>& ranges,
@@ -269,11 +279,8 @@ int MinimumStatesOnPath(const HmmModelSet& set, int model_index) {
 
 Alignment AlignInSegments(const HmmEvaluator& evaluator, const TrainingUtterance& utterance,
                           const AlignmentOptions& options) {
-  options.Check();
-  utterance.Check();
-  const std::vector<int> models = ModelIndices(evaluator.set(), utterance);
+  const std::vector<int> models = CheckedModels(evaluator, utterance, options);
   const std::string what = StrCat("utterance ", Quote(utterance.id));
-  if (utterance.segments.empty()) throw Error(StrCat(what, ": no labels to align"));
   std::vector<std::pair<int64_t, int64_t>> ranges;
   for (size_t k = 0; k < models.size(); ++k) {
     const LabelledSegment& s = utterance.segments[k];
@@ -291,11 +298,8 @@ Alignment AlignInSegments(const HmmEvaluator& evaluator, const TrainingUtterance
 
 Alignment AlignFree(const HmmEvaluator& evaluator, const TrainingUtterance& utterance,
                     const AlignmentOptions& options) {
-  options.Check();
-  utterance.Check();
-  const std::vector<int> models = ModelIndices(evaluator.set(), utterance);
+  const std::vector<int> models = CheckedModels(evaluator, utterance, options);
   const std::string what = StrCat("utterance ", Quote(utterance.id));
-  if (utterance.segments.empty()) throw Error(StrCat(what, ": no labels to align"));
   const int64_t num_frames = utterance.num_frames();
   std::vector<int64_t> needed;
   int64_t total = 0;
@@ -323,8 +327,7 @@ Alignment AlignFree(const HmmEvaluator& evaluator, const TrainingUtterance& utte
 
 namespace {
 
-// The explicit-duration Viterbi of AlignFreeWithDurations() with durations
-// capped at cap(s) frames for state s; nullopt when no path fits.
+// One emitting state of AlignFreeWithDurations()'s sequence.
 struct DurationState {
   int segment = 0;
   int state = 0;
@@ -334,6 +337,8 @@ struct DurationState {
   double variance = 1;
 };
 
+// The explicit-duration Viterbi of AlignFreeWithDurations(), durations up to
+// ⌈m + 8 √v⌉ + 10 frames when capped, else up to T; nullopt when no path fits.
 std::optional<Alignment> BestDurationPath(const HmmEvaluator& evaluator, const TrainingUtterance& utterance,
                                           const std::vector<DurationState>& states, bool capped) {
   const int64_t num_frames = utterance.num_frames();
@@ -404,11 +409,8 @@ std::optional<Alignment> BestDurationPath(const HmmEvaluator& evaluator, const T
 
 Alignment AlignFreeWithDurations(const HmmEvaluator& evaluator, const TrainingUtterance& utterance,
                                  const AlignmentOptions& options) {
-  options.Check();
-  utterance.Check();
-  const std::vector<int> models = ModelIndices(evaluator.set(), utterance);
+  const std::vector<int> models = CheckedModels(evaluator, utterance, options);
   const std::string what = StrCat("utterance ", Quote(utterance.id));
-  if (utterance.segments.empty()) throw Error(StrCat(what, ": no labels to align"));
   std::vector<DurationState> states;
   int64_t needed = 0;
   for (size_t k = 0; k < models.size(); ++k) {
