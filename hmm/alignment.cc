@@ -74,6 +74,19 @@ std::string MinimaText(const AlignmentOptions& options) {
 
 // The Viterbi on the expanded lattice described in alignment.h. Occurrence
 // k may only be occupied at frames [ranges[k].first, ranges[k].second).
+// The segments of an alignment from its states (which tile the frames in
+// label order): one per label of the utterance, from its first state's
+// first frame to its last state's end.
+void SetSegmentsFromStates(const TrainingUtterance& utterance, Alignment* alignment) {
+  alignment->segments.clear();
+  for (const LabelledSegment& g : utterance.segments) alignment->segments.push_back({g.label, 0, 0});
+  for (const AlignedState& s : alignment->states) {
+    LabelledSegment& segment = alignment->segments[static_cast<size_t>(s.segment)];
+    if (segment.num_frames() == 0) segment.begin_frame = s.begin_frame;
+    segment.end_frame = s.end_frame;
+  }
+}
+
 // The checks every alignment starts with; the model index of each label.
 std::vector<int> CheckedModels(const HmmEvaluator& evaluator, const TrainingUtterance& utterance,
                                const AlignmentOptions& options) {
@@ -218,9 +231,6 @@ std::optional<Alignment> BestPath(const HmmEvaluator& evaluator, const TrainingU
   Alignment alignment;
   alignment.id = utterance.id;
   alignment.log_likelihood = best;
-  for (int k = 0; k < num_occurrences; ++k) {
-    alignment.segments.push_back({utterance.segments[static_cast<size_t>(k)].label, 0, 0});
-  }
   int64_t begin = 0;
   for (int64_t t = 1; t <= num_frames; ++t) {
     const bool change = t == num_frames ||
@@ -231,11 +241,7 @@ std::optional<Alignment> BestPath(const HmmEvaluator& evaluator, const TrainingU
         {frame_occurrence[static_cast<size_t>(begin)], frame_state[static_cast<size_t>(begin)], begin, t});
     begin = t;
   }
-  for (const AlignedState& s : alignment.states) {
-    LabelledSegment& segment = alignment.segments[static_cast<size_t>(s.segment)];
-    if (segment.num_frames() == 0) segment.begin_frame = s.begin_frame;
-    segment.end_frame = s.end_frame;
-  }
+  SetSegmentsFromStates(utterance, &alignment);
   return alignment;
 }
 
@@ -395,13 +401,7 @@ std::optional<Alignment> BestDurationPath(const HmmEvaluator& evaluator, const T
     t -= k;
   }
   std::reverse(out.states.begin(), out.states.end());
-  out.segments = utterance.segments;
-  for (LabelledSegment& g : out.segments) g.begin_frame = num_frames, g.end_frame = 0;
-  for (const AlignedState& a : out.states) {
-    LabelledSegment& g = out.segments[static_cast<size_t>(a.segment)];
-    g.begin_frame = std::min(g.begin_frame, a.begin_frame);
-    g.end_frame = std::max(g.end_frame, a.end_frame);
-  }
+  SetSegmentsFromStates(utterance, &out);
   return out;
 }
 
