@@ -17,7 +17,8 @@
 // one at 1.0), so the share of each bead's disc that nearer beads' discs
 // cover is taken out too (beads_world.ftraj, the true calibration, the
 // default 3 mm beads); the figures under the renderer's fraction alone are
-// printed after the table.
+// printed after the table. The centroid errors are also broken down by
+// whether a bead's true disc overlaps another bead's in the image.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -63,7 +64,23 @@ struct View {
   std::vector<Eigen::Vector2d> truth;  // every bead's projection
   std::vector<float> visible;          // its visible fraction (face and nearer beads)
   std::vector<float> face_visible;     // the renderer's: what the face does not hide
+  std::vector<double> radius_px;       // its disc's radius in the image (0 behind the camera)
 };
+
+// Which beads' true discs overlap in the image another bead's that the face
+// does not hide wholly: 0 none, 1 only of other colours, 2 one of its own.
+std::vector<int> Neighbourhood(const View& view, const std::vector<int>& bead_colour) {
+  std::vector<int> kind(view.truth.size(), 0);
+  for (size_t b = 0; b < view.truth.size(); ++b) {
+    for (size_t o = 0; o < view.truth.size(); ++o) {
+      if (o == b || !(view.face_visible[o] > 0.0f) || view.radius_px[o] <= 0) continue;
+      if ((view.truth[o] - view.truth[b]).norm() < view.radius_px[o] + view.radius_px[b]) {
+        kind[b] = std::max(kind[b], bead_colour[o] == bead_colour[b] ? 2 : 1);
+      }
+    }
+  }
+  return kind;
+}
 
 // Greedy nearest matching within 2.5 px (colour is not required for the
 // baseline, which has none; ours must also get the colour right), tallied
@@ -110,7 +127,8 @@ void Match(const View& view, const std::vector<Eigen::Vector2d>& found, const st
 // disc covers, on a 16 x 16 grid of the disc's bounding square; 1 for a bead
 // without a finite projection.
 std::vector<float> UncoveredShare(const Camera& camera, const std::vector<Eigen::Vector3d>& bead_in_world,
-                                  const std::vector<Eigen::Vector2d>& bead_px, double radius_m) {
+                                  const std::vector<Eigen::Vector2d>& bead_px, double radius_m,
+                                  std::vector<double>* radius_px) {
   const size_t n = bead_px.size();
   const Rigid3d camera_from_world = camera.CameraFromWorld();
   std::vector<double> z(n), r(n);
@@ -148,6 +166,7 @@ std::vector<float> UncoveredShare(const Camera& camera, const std::vector<Eigen:
     }
     share[b] = 1.0f - static_cast<float>(covered) / inside;
   }
+  *radius_px = r;
   return share;
 }
 
@@ -240,7 +259,7 @@ int main(int argc, char** argv) {
           in_world.emplace_back(bead_world.value(f, 3 * b), bead_world.value(f, 3 * b + 1),
                                 bead_world.value(f, 3 * b + 2));
         }
-        const std::vector<float> uncovered = UncoveredShare(calibrated->camera, in_world, v.truth, bead_radius_m);
+        const std::vector<float> uncovered = UncoveredShare(calibrated->camera, in_world, v.truth, bead_radius_m, &v.radius_px);
         for (size_t b = 0; b < session.beads.size(); ++b) v.visible.push_back(v.face_visible[b] * uncovered[b]);
         views.push_back(v);
       }
@@ -251,6 +270,7 @@ int main(int argc, char** argv) {
     Score ours_cold, ours_roi_cold;                                      // timing only: frames cold in memory
     double window_px_per_frame = 0.0;                                    // ROI windows' area, before merging
     Score ours_whole, ours_hidden;  // ours, full frame, beads wholly / partly visible
+    Score ours_by_neighbours[3];    // ... whose disc overlaps none, another colour's, its colour's
     // Confidence of ours (full frame) against the error: matches and those
     // off by more than 0.5 px, per confidence band.
     constexpr int kBands = 4;
@@ -398,11 +418,13 @@ int main(int argc, char** argv) {
         for (const BeadDetection& d : found[f]) p.push_back(d.centre_px), k.push_back(d.colour);
         std::vector<int> match_of_truth;
         Match(views[f], p, k, bead_colour, &ours, &ours_face, &match_of_truth);
+        const std::vector<int> neighbours = Neighbourhood(views[f], bead_colour);
         for (size_t b = 0; b < match_of_truth.size(); ++b) {
           const int i = match_of_truth[b];
           if (i < 0 || views[f].visible[b] < 0.5f) continue;
           const double e = (found[f][i].centre_px - views[f].truth[b]).norm();
           (views[f].visible[b] >= 0.99f ? ours_whole : ours_hidden).errors.push_back(e);
+          ours_by_neighbours[neighbours[b]].errors.push_back(e);
           for (int band = 0; band < kBands; ++band) {
             if (found[f][i].confidence < band_edges[band + 1]) {
               band_matches[band]++;
@@ -502,6 +524,15 @@ int main(int argc, char** argv) {
                 "partly hidden med %.3f p95 %.3f px (%zu)\n",
                 ours_whole.Quantile(0.5), ours_whole.Quantile(0.95), ours_whole.errors.size(),
                 ours_hidden.Quantile(0.5), ours_hidden.Quantile(0.95), ours_hidden.errors.size());
+    std::printf("  ours, full frame, centroid error by what a bead's true disc overlaps in the image: ");
+    const char* const neighbourhoods[3] = {"no other bead", "beads of other colours", "a bead of its colour"};
+    for (int k = 0; k < 3; ++k) {
+      const Score& n = ours_by_neighbours[k];
+      const auto far = std::count_if(n.errors.begin(), n.errors.end(), [](double e) { return e > 0.5; });
+      std::printf("%s %zu, med %.3f p95 %.3f px, %.1f %% > 0.5 px%s", neighbourhoods[k], n.errors.size(),
+                  n.Quantile(0.5), n.Quantile(0.95), n.errors.empty() ? 0.0 : 100.0 * far / n.errors.size(),
+                  k < 2 ? "; " : "\n");
+    }
     std::printf("  ours, full frame, by confidence: ");
     for (int band = 0; band < kBands; ++band) {
       std::printf("[%.2f, %.2f) %lld matches, %.1f %% > 0.5 px%s", band_edges[band], std::min(1.0, band_edges[band + 1]),
