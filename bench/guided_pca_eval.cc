@@ -3,6 +3,10 @@
 // (as many components as the recipe has steps): the correlation of each
 // recovered parameter with its true counterpart, and
 // the reconstruction RMS of the lower-face beads on the test utterances.
+// Two bounds are printed beside them: the |r| of each true parameter read
+// out of all bead coordinates by least squares fitted with the truth (what no
+// linear method of the beads can exceed), and how far the generator's beads
+// are from any linear model in its own parameters.
 // The input is the corpus's bead positions in the head frame plus Gaussian
 // noise of 0.1 mm per coordinate (about what triangulation leaves, see
 // docs/RESULTS.md); the model is learnt on the training utterances and
@@ -38,6 +42,7 @@ struct DataSet {
   Eigen::MatrixXd clean;   // frames x 3M
   Eigen::MatrixXd params;  // frames x the generator's parameters (FaceParamNames order: 6 speech + smile)
   std::vector<std::string> frame_class;  // per frame, from the acoustic labels ("" outside them)
+  int64_t rows = 0;                      // frames held; the matrices grow by doubling until Trim
 };
 
 // Each frame's phone class from an utterance's acoustic phone tier.
@@ -57,11 +62,15 @@ void AppendClasses(DataSet* s, const Trajectory& beads, const IntervalTier& phon
 }
 
 void Append(DataSet* s, const Trajectory& beads, const Trajectory& params, Rng* rng, double noise_m) {
-  const int64_t start = s->beads.rows();
+  const int64_t start = s->rows;
   const int64_t n = beads.num_frames();
-  s->beads.conservativeResize(start + n, beads.num_channels());
-  s->clean.conservativeResize(start + n, beads.num_channels());
-  s->params.conservativeResize(start + n, params.num_channels());
+  if (start + n > s->beads.rows()) {
+    const int64_t capacity = std::max<int64_t>(2 * s->beads.rows(), start + n);
+    s->beads.conservativeResize(capacity, beads.num_channels());
+    s->clean.conservativeResize(capacity, beads.num_channels());
+    s->params.conservativeResize(capacity, params.num_channels());
+  }
+  s->rows += n;
   for (int64_t f = 0; f < n; ++f) {
     for (int c = 0; c < beads.num_channels(); ++c) {
       s->clean(start + f, c) = beads.value(f, c);
@@ -69,6 +78,12 @@ void Append(DataSet* s, const Trajectory& beads, const Trajectory& params, Rng* 
     }
     for (int p = 0; p < params.num_channels(); ++p) s->params(start + f, p) = params.value(f, p);
   }
+}
+
+void Trim(DataSet* s) {
+  s->beads.conservativeResize(s->rows, Eigen::NoChange);
+  s->clean.conservativeResize(s->rows, Eigen::NoChange);
+  s->params.conservativeResize(s->rows, Eigen::NoChange);
 }
 
 double Correlation(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
@@ -116,6 +131,8 @@ int main(int argc, char** argv) {
       if (phones == nullptr) throw Error(StrCat(std::string(u["labels"]), ": expected a tier \"phones\""));
       AppendClasses(set, b, *phones, classes);
     }
+    Trim(&train);
+    Trim(&test);
     const std::vector<std::string> names = {"jaw_open",  "jaw_advance", "lip_rounding",
                                             "upper_lip", "lower_lip",   "throat"};
     const auto model_index = [](const GuidedPcaModel& m, const std::string& name) {
@@ -138,9 +155,21 @@ int main(int argc, char** argv) {
     const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(centred.transpose() * centred);
     const Eigen::MatrixXd pcs = eig.eigenvectors().rightCols(static_cast<Eigen::Index>(model.names.size()));
     const Eigen::MatrixXd pca_scores = (test.beads.rowwise() - mean) * pcs;
+    // The ceiling of any linear method: each true parameter read out of all
+    // the (noisy) bead coordinates by least squares fitted on the training
+    // frames with the truth, applied to the test frames.
+    const auto with_ones = [](const Eigen::MatrixXd& m) {
+      Eigen::MatrixXd x(m.rows(), m.cols() + 1);
+      x << m, Eigen::VectorXd::Ones(m.rows());
+      return x;
+    };
+    const Eigen::MatrixXd train_x = with_ones(train.beads), test_x = with_ones(test.beads);
+    const Eigen::LDLT<Eigen::MatrixXd> readout((train_x.transpose() * train_x).selfadjointView<Eigen::Lower>());
+    const Eigen::MatrixXd readout_w = readout.solve(train_x.transpose() * train.params);
+    const Eigen::MatrixXd read_out = test_x * readout_w;
     std::printf(
         "  parameter        variance   |r| guided PCA   |r| plain PCA (best component)   |r| guided vs the truth "
-        "decorrelated from earlier steps   target |r| >= 0.97\n");
+        "decorrelated from earlier steps   |r| linear read-out of the truth (ceiling)   target |r| >= 0.97\n");
     // The generator's channel of each recipe step (by name), -1 if none.
     std::vector<int> truth_of_step;
     for (const std::string& n : model.names) {
@@ -168,14 +197,20 @@ int main(int argc, char** argv) {
         earlier.rowwise() -= earlier.colwise().mean();
         decorrelated -= earlier * earlier.colPivHouseholderQr().solve(decorrelated);
       }
-      std::printf("  %-14s %8.1f %%   %10.4f   %10.4f   %10.4f\n", names[k].c_str(),
+      std::printf("  %-14s %8.1f %%   %10.4f   %10.4f   %10.4f   %10.4f\n", names[k].c_str(),
                   100.0 * model.variance_explained[step], std::abs(Correlation(a.col(step), test.params.col(truth))),
-                  best, std::abs(Correlation(a.col(step), decorrelated)));
+                  best, std::abs(Correlation(a.col(step), decorrelated)),
+                  std::abs(Correlation(read_out.col(truth), test.params.col(truth))));
     }
     // Reconstruction of the lower-face beads (not rigid, not forehead/nose/temple).
     const Eigen::MatrixXd rebuilt = (a * model.loadings).rowwise() + model.mean.transpose();
     const Eigen::MatrixXd rebuilt_pca = (pca_scores * pcs.transpose()).rowwise() + mean;
-    double sum = 0.0, sum_pca = 0.0;
+    // How far the generator is from linear: the clean test beads against a
+    // linear model in the true parameters fitted on the training frames.
+    const Eigen::MatrixXd train_p = with_ones(train.params), test_p = with_ones(test.params);
+    const Eigen::LDLT<Eigen::MatrixXd> in_truth((train_p.transpose() * train_p).selfadjointView<Eigen::Lower>());
+    const Eigen::MatrixXd linear = test_p * in_truth.solve(train_p.transpose() * train.clean);
+    double sum = 0.0, sum_pca = 0.0, sum_linear = 0.0;
     int64_t count = 0;
     for (size_t m = 0; m < beads.size(); ++m) {
       if (beads[m].rigid || beads[m].region == "forehead" || beads[m].region == "nose" || beads[m].region == "temple") {
@@ -184,6 +219,7 @@ int main(int argc, char** argv) {
       for (int ax = 0; ax < 3; ++ax) {
         sum += (rebuilt.col(3 * m + ax) - test.clean.col(3 * m + ax)).squaredNorm();
         sum_pca += (rebuilt_pca.col(3 * m + ax) - test.clean.col(3 * m + ax)).squaredNorm();
+        sum_linear += (linear.col(3 * m + ax) - test.clean.col(3 * m + ax)).squaredNorm();
       }
       count += test.beads.rows();
     }
@@ -191,6 +227,8 @@ int main(int argc, char** argv) {
         "  lower-face reconstruction RMS vs the clean truth (per bead, 3-D): guided %.3f mm, plain PCA %.3f mm"
         "   (target < 0.5 mm)\n",
         1000.0 * std::sqrt(sum / count), 1000.0 * std::sqrt(sum_pca / count));
+    std::printf("  the generator's departure from a linear model in its own parameters (same beads): %.3f mm\n",
+                1000.0 * std::sqrt(sum_linear / count));
   } catch (const Error& e) {
     std::fprintf(stderr, "bench_guided_pca_eval: %s\n", e.what());
     return 1;
