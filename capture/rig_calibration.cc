@@ -326,7 +326,10 @@ RigCalibrationResult CalibrateRig(const BoardSpec& board, const std::vector<Came
   std::nth_element(norms.begin(), norms.begin() + static_cast<long>(norms.size() / 2), norms.end());
   const double robust_scale = norms.empty() ? 0.0 : 1.4826 * norms[norms.size() / 2];
   const double threshold = std::max(options.outlier_px, 4.0 * robust_scale);
-  for (size_t i = 0; i < residuals.size(); ++i) inlier[i] = residual_norm(i) <= threshold;
+  for (size_t i = 0; i < residuals.size(); ++i) {
+    inlier[i] = residual_norm(i) <= threshold;
+    result.num_outliers += !inlier[i];
+  }
   if (options.max_obliquity_deg < 90) {
     const Eigen::Vector3d board_centre(0.5 * board.squares_x * board.square_size_m,
                                        0.5 * board.squares_y * board.square_size_m, 0.0);
@@ -390,7 +393,6 @@ RigCalibrationResult CalibrateRig(const BoardSpec& board, const std::vector<Came
     }
     result.num_dropped_views = static_cast<int>(dropped.size());
   }
-  for (size_t i = 0; i < residuals.size(); ++i) result.num_outliers += !inlier[i];
   solve(false);
   job.Advance();
   // 4. Quality figures.

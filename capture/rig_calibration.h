@@ -65,7 +65,7 @@ struct RigCalibrationResult {
   std::vector<std::optional<Rigid3d>> world_from_board;
   double rms_px = 0.0;          // over all inlier corners: sqrt(mean |e|^2)
   int num_corners = 0;          // corner observations used
-  int num_outliers = 0;         // dropped after the robust pass (with the dropped views' corners)
+  int num_outliers = 0;         // corners dropped by the residual test after the robust pass
   int num_dropped_views = 0;    // camera views dropped whole (bad_view_ratio)
   int num_oblique_views = 0;    // camera views dropped whole (max_obliquity_deg)
   // Before the bundle adjustment: OpenCV's per-camera calibrateCamera and

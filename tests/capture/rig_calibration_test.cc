@@ -65,7 +65,7 @@ TEST(CalibrateRig, RecoversASyntheticRig) {
   views[1].observations[2].corners_px[3] += Eigen::Vector2d(25, -10);
   views[2].observations[5].corners_px[0] += Eigen::Vector2d(-15, 30);
   const RigCalibrationResult r = CalibrateRig(board, views, RigCalibrationOptions{}, NullJob());
-  EXPECT_GE(r.num_outliers, 2);
+  EXPECT_EQ(r.num_outliers, 2);  // the two, and no corner of a view dropped whole
   EXPECT_LT(r.rms_px, 0.2);
   EXPECT_NEAR(r.rms_px, 0.1 * std::sqrt(2.0), 0.04);
   ASSERT_EQ(r.calibration.cameras.size(), truth.size());
