@@ -12,6 +12,7 @@
 #include "capture/assignment.h"
 #include "core/error.h"
 #include "core/strings.h"
+#include "core/strings.h"
 #include "fitting/cost_functions/bead_projection_error.h"
 
 namespace facework {
@@ -22,6 +23,9 @@ void ModelTrackingOptions::Check() const {
   }
   if (!(sigma_rotation_rad > 0) || !(sigma_translation_m > 0) || !(sigma_parameter > 0)) {
     throw Error("model tracking: the temporal prior's standard deviations must be > 0");
+  }
+  if (!(min_confidence >= 0 && min_confidence <= 1)) {
+    throw Error(StrCat("model tracking: min_confidence must be in [0, 1], got ", min_confidence));
   }
   if (max_iterations < 1 || min_observations < 1) {
     throw Error("model tracking: max_iterations and min_observations must be >= 1");
@@ -74,7 +78,9 @@ std::vector<ModelTracker::Observation> ModelTracker::Associate(
       double best = std::numeric_limits<double>::infinity(), second = best;
       int best_d = -1;
       for (size_t d = 0; d < found.size(); ++d) {
-        if (found[d].colour != bead_colour_[static_cast<size_t>(b)]) continue;
+        if (found[d].colour != bead_colour_[static_cast<size_t>(b)] || found[d].confidence < options_.min_confidence) {
+          continue;
+        }
         const double d2 = (found[d].centre_px - *p).squaredNorm();
         if (d2 < best) {
           second = best;

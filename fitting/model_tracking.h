@@ -27,6 +27,12 @@ struct ModelTrackingOptions {
   double refine_gate_px = 3.0;
   double ambiguity_px = 1.0;
   double huber_px = 1.0;  // robust loss scale of the reprojection residuals [px]
+  // Detections less confident than this are not associated (see
+  // BeadDetection::confidence): mostly beads partly hidden by the face or a
+  // nearer bead, whose centroid is off the bead's centre (in the detection
+  // eval, over half of those below 0.5 are off by more than 0.5 px). The
+  // bead then counts as unseen in that camera. 0 keeps every detection.
+  double min_confidence = 0.3;
   // Temporal prior from the previous frame's solution (standard deviations
   // per frame): head rotation [rad], translation [m], articulatory
   // parameters [model units, i.e. training standard deviations].

@@ -86,12 +86,14 @@ std::vector<std::vector<BeadDetection>> Detect(const Scene& s, int f, double noi
       BeadDetection d;
       d.centre_px = *p + noise_px * Eigen::Vector2d(rng->Normal(), rng->Normal());
       d.colour = s.colour[b];
+      d.confidence = 1.0;
       out[c].push_back(d);
     }
     for (int colour = 0; colour < 4; ++colour) {
       BeadDetection d;
       d.centre_px = Eigen::Vector2d(40 + 150 * colour, 30);
       d.colour = colour;
+      d.confidence = 1.0;
       out[c].push_back(d);
     }
   }
@@ -193,12 +195,51 @@ TEST(ModelTrackingTest, OverFramesIsTheSameAsFrameByFrameAndWritesTrajectories) 
   EXPECT_DOUBLE_EQ(pose.value(20, 7), all[20].observations);
 }
 
+// Beads partly hidden: their detections are off the bead's centre and the
+// detector gives them a low confidence. Tracking leaves them out by default.
+TEST(ModelTrackingTest, LowConfidenceDetectionsAreLeftOut) {
+  const Scene s = MakeScene();
+  const auto track = [&](double min_confidence, int* observations) {
+    ModelTrackingOptions options;
+    options.min_confidence = min_confidence;
+    ModelTracker tracker(s.model, s.cameras, s.colour, options);
+    tracker.Reset(PoseAt(0), ParamsAt(0));
+    Rng rng(5);
+    double worst = 0.0;
+    for (int f = 1; f < 60; ++f) {
+      auto found = Detect(s, f, 0.0, 0.0, &rng);
+      // In every camera, every fifth lower-face bead is found 1.5 px off
+      // with confidence 0.2.
+      for (auto& camera : found) {
+        for (size_t i = 0; i < camera.size() && i < 30; i += 5) {
+          camera[i].centre_px += Eigen::Vector2d(1.5, 0.0);
+          camera[i].confidence = 0.2;
+        }
+      }
+      const ModelFrame r = tracker.Track(Pointers(found));
+      EXPECT_TRUE(r.fitted) << "frame " << f;
+      *observations = r.observations;
+      worst = std::max(worst, (r.params - ParamsAt(f)).cwiseAbs().maxCoeff());
+    }
+    return worst;
+  };
+  int kept = 0, all = 0;
+  const double left_out = track(0.3, &kept), used = track(0.0, &all);
+  EXPECT_EQ(kept, 108 - 3 * 6);
+  EXPECT_EQ(all, 108);
+  EXPECT_LT(left_out, 2e-3);
+  EXPECT_GT(used, 5 * left_out);
+}
+
 TEST(ModelTrackingTest, RejectsBadOptions) {
   ModelTrackingOptions o;
   o.gate_px = 0;
   EXPECT_THROW(o.Check(), Error);
   o = ModelTrackingOptions{};
   o.sigma_parameter = -1;
+  EXPECT_THROW(o.Check(), Error);
+  o = ModelTrackingOptions{};
+  o.min_confidence = 1.5;
   EXPECT_THROW(o.Check(), Error);
 }
 
