@@ -1,8 +1,10 @@
 #include "capture/session_tracking.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include "capture/media_reader.h"
@@ -235,11 +237,13 @@ MarkerSet TriangulateTracks(const Session& session, const Calibration& calibrati
   for (const BeadSpec& b : session.beads) labels.push_back(b.id);
   MarkerSet set = MakeMarkerSet(labels, tracks[0].time_base(), num_frames);
   for (size_t b = 0; b < session.beads.size(); ++b) set.descriptions[b] = session.beads[b].name;
-  // Channel indices per camera and bead.
-  std::vector<std::vector<std::pair<int, int>>> channel(tracks.size());
+  // Channel indices per camera and bead; the confidence's is -1 when the
+  // tracks have none (every view then counts as confident).
+  std::vector<std::vector<std::array<int, 3>>> channel(tracks.size());
   for (size_t c = 0; c < tracks.size(); ++c) {
     for (const BeadSpec& b : session.beads) {
-      channel[c].emplace_back(tracks[c].ChannelIndex(b.id + ".u"), tracks[c].ChannelIndex(b.id + ".v"));
+      const std::optional<int> q = tracks[c].FindChannel(b.id + ".q");
+      channel[c].push_back({tracks[c].ChannelIndex(b.id + ".u"), tracks[c].ChannelIndex(b.id + ".v"), q ? *q : -1});
     }
   }
   job.Begin("triangulating", num_frames);
@@ -248,9 +252,11 @@ MarkerSet TriangulateTracks(const Session& session, const Calibration& calibrati
     for (size_t b = 0; b < session.beads.size(); ++b) {
       std::vector<PointObservation> views;
       for (size_t c = 0; c < tracks.size(); ++c) {
-        const auto [u, v] = channel[c][b];
+        const auto [u, v, q] = channel[c][b];
         if (tracks[c].IsValid(f, u) && tracks[c].IsValid(f, v)) {
-          views.push_back({static_cast<int>(c), Eigen::Vector2d(tracks[c].value(f, u), tracks[c].value(f, v))});
+          const double confidence = q >= 0 && tracks[c].IsValid(f, q) ? tracks[c].value(f, q) : 1.0;
+          views.push_back(
+              {static_cast<int>(c), Eigen::Vector2d(tracks[c].value(f, u), tracks[c].value(f, v)), confidence});
         }
       }
       const std::optional<TriangulatedPoint> p = TriangulatePoint(cameras, views, options);

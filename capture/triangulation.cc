@@ -71,6 +71,9 @@ void TriangulationOptions::Check() const {
     throw Error("triangulation: the minimum angle must be in [0, 90) degrees");
   }
   if (refine_iterations < 0) throw Error("triangulation: refine_iterations must be >= 0");
+  if (!(min_confidence >= 0 && min_confidence <= 1)) {
+    throw Error(StrCat("triangulation: min_confidence must be in [0, 1], got ", min_confidence));
+  }
 }
 
 int TriangulatedPoint::num_inliers() const { return __builtin_popcount(inlier_mask); }
@@ -145,14 +148,19 @@ Eigen::Vector3d RefinePoint(const std::vector<Camera>& cameras, const std::vecto
 }
 
 std::optional<TriangulatedPoint> TriangulatePoint(const std::vector<Camera>& cameras,
-                                                  const std::vector<PointObservation>& observations,
+                                                  const std::vector<PointObservation>& all_observations,
                                                   const TriangulationOptions& options) {
   uint32_t seen = 0;
-  for (const PointObservation& o : observations) {
+  std::vector<PointObservation> confident;
+  for (const PointObservation& o : all_observations) {
     FACEWORK_CHECK(o.camera >= 0 && o.camera < static_cast<int>(cameras.size()) && o.camera < 32);
     FACEWORK_CHECK_MSG((seen & (1u << o.camera)) == 0, "camera ", o.camera, " observed twice");
     seen |= 1u << o.camera;
+    if (o.confidence >= options.min_confidence) confident.push_back(o);
   }
+  const bool leave_out = confident.size() < all_observations.size() &&
+                         static_cast<int>(confident.size()) >= options.min_views;
+  const std::vector<PointObservation>& observations = leave_out ? confident : all_observations;
   if (static_cast<int>(observations.size()) < options.min_views) return std::nullopt;
 
   // All views first; the exhaustive pair search only when one disagrees.
@@ -200,7 +208,9 @@ std::optional<TriangulatedPoint> TriangulatePoint(const std::vector<Camera>& cam
     const Eigen::Vector3d v = best->x - camera.Centre();
     ray_sum += (v - v.dot(d) * d).squaredNorm();
   }
-  point.outlier_mask = seen & ~point.inlier_mask;
+  uint32_t used = 0;
+  for (const PointObservation& o : observations) used |= 1u << o.camera;
+  point.outlier_mask = used & ~point.inlier_mask;
   const double n = static_cast<double>(best->inliers.size());
   point.reprojection_rms_px = std::sqrt(best->sum_squared / n);
   point.ray_residual_m = std::sqrt(ray_sum / n);

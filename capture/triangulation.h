@@ -15,6 +15,7 @@ namespace facework {
 struct PointObservation {
   int camera = -1;
   Eigen::Vector2d pixel_px = Eigen::Vector2d::Zero();
+  double confidence = 1.0;  // the detection's (BeadDetection::confidence)
 };
 
 struct TriangulationOptions {
@@ -27,6 +28,10 @@ struct TriangulationOptions {
   double min_triangulation_angle_deg = 2.0;
   // Gauss-Newton iterations of the nonlinear refinement (0: DLT only).
   int refine_iterations = 8;
+  // Views less confident than this (mostly beads partly hidden, whose
+  // centroid is off) are left out when at least min_views others remain;
+  // they are then in neither mask. 0 uses every view.
+  double min_confidence = 0.3;
   void Check() const;
 };
 

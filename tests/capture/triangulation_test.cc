@@ -124,9 +124,39 @@ TEST(TriangulationTest, RefusesWhatCannotBeTriangulated) {
   EXPECT_THROW(TriangulatePoint(cameras, {views[0], views[0]}, {}), InternalError);
 }
 
+// A partly hidden bead: one view is off by 1.5 px (within the inlier
+// threshold, so view selection keeps it) and the detector says so.
+TEST(TriangulationTest, LeavesOutLowConfidenceViewsWhenEnoughRemain) {
+  const std::vector<Camera> cameras = MakeRig();
+  Rng rng(5);
+  const Eigen::Vector3d x(0.01, -0.02, 0.015);
+  std::vector<PointObservation> views = Observe(cameras, x, &rng, 0.0);
+  views[1].pixel_px += Eigen::Vector2d(1.5, 0.0);
+  views[1].confidence = 0.2;
+  const std::optional<TriangulatedPoint> left_out = TriangulatePoint(cameras, views, {});
+  ASSERT_TRUE(left_out);
+  EXPECT_LT((left_out->position_m - x).norm(), 1e-9);
+  EXPECT_EQ(left_out->inlier_mask, 0xDu);
+  EXPECT_EQ(left_out->outlier_mask, 0u);
+  TriangulationOptions every_view;
+  every_view.min_confidence = 0.0;
+  const std::optional<TriangulatedPoint> kept = TriangulatePoint(cameras, views, every_view);
+  ASSERT_TRUE(kept);
+  EXPECT_EQ(kept->inlier_mask, 0xFu);
+  EXPECT_GT((kept->position_m - x).norm(), 1e-5);
+  // With two views, one of them doubtful, both are still used.
+  const std::vector<PointObservation> two = {views[0], views[1]};
+  const std::optional<TriangulatedPoint> both = TriangulatePoint(cameras, two, {});
+  ASSERT_TRUE(both);
+  EXPECT_EQ(both->inlier_mask, 0x3u);
+}
+
 TEST(TriangulationTest, OptionsAreChecked) {
   TriangulationOptions options;
   options.min_views = 1;
+  EXPECT_THROW(options.Check(), Error);
+  options = TriangulationOptions{};
+  options.min_confidence = -0.1;
   EXPECT_THROW(options.Check(), Error);
 }
 
