@@ -156,8 +156,8 @@ std::vector<GuidedPcaStep> DefaultGuidedPcaRecipe(const std::vector<BeadSpec>& b
     steps.push_back(s);
   };
   add("jaw_open", of({"chin", "jaw"}, "jaw_open"));
-  add("jaw_advance", of({"chin", "jaw"}, "jaw_advance"));
   add("lip_rounding", of({"upper_lip", "lower_lip", "lip_corner"}, "lip_rounding"));
+  add("jaw_advance", of({"chin", "jaw"}, "jaw_advance"));
   if (std::any_of(beads.begin(), beads.end(), [](const BeadSpec& b) { return b.region == "cheek"; })) {
     add("smile", of({"cheek"}, "smile"));
   }

@@ -58,12 +58,14 @@ GuidedPcaModel FitGuidedPca(const Eigen::MatrixXd& data, const std::vector<Guide
 // Per-frame parameters by least squares: argmin_a |x - mean - L^T a|^2.
 Eigen::MatrixXd GuidedPcaParameters(const GuidedPcaModel& model, const Eigen::MatrixXd& data);
 
-// The default recipe on a session's beads (by region): jaw opening and jaw
-// advance from the chin and jaw beads, lip rounding from the lips and their
-// corners, then the smile from the cheek beads (an expression component, as
-// the paper's model has; without it the small lip and throat components
-// take the smile's share of the lips), upper lip, lower lip, throat, each on
-// all frames. Without cheek beads the smile step is left out. An Error names
+// The default recipe on a session's beads (by region): jaw opening from the
+// chin and jaw beads, lip rounding from the lips and their corners, jaw
+// advance from the chin and jaw beads (after the rounding, which moves the
+// chin's skin forward too: taken first, jaw advance would keep that share),
+// then the smile from the cheek beads (an expression component, as the
+// paper's model has; without it the small lip and throat components take the
+// smile's share of the lips), upper lip, lower lip, throat, each on all
+// frames. Without cheek beads the smile step is left out. An Error names
 // another region with no bead.
 std::vector<GuidedPcaStep> DefaultGuidedPcaRecipe(const std::vector<BeadSpec>& beads);
 

@@ -56,7 +56,7 @@ TEST_F(FittingCli, RunGivesArticulationAndMeshes) {
     EXPECT_TRUE(fs::exists(derived / f)) << f;
   }
   const ArticulatoryModel model = ReadArticulatoryModel(derived / "model.json");
-  EXPECT_EQ(model.pca.names, (std::vector<std::string>{"jaw_open", "jaw_advance", "lip_rounding", "smile", "upper_lip",
+  EXPECT_EQ(model.pca.names, (std::vector<std::string>{"jaw_open", "lip_rounding", "jaw_advance", "smile", "upper_lip",
                                                         "lower_lip", "throat"}));
   EXPECT_TRUE(model.mesh.has_value());
   const Trajectory params = ReadTrajectory(derived / "articulation" / "session.ftraj");
