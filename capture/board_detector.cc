@@ -24,6 +24,12 @@ constexpr double kEdgeClearancePx = 2.0;
 // converged onto something else (a marker corner, a glint).
 constexpr double kMaxShiftPx = 2.0;
 constexpr int kMaxIterations = 30;
+// The error [px] an edge at a pixel axis shares along its whole length, for
+// GridLockingCovariance(). It stands for the corners of a view that share it
+// too, so it is well above one corner's excess error at an axis (about 0.05 px
+// on the virtual speaker's boards); anything in 0.3-1 px brings its six
+// calibration sessions (seeds 1-6) within target.
+constexpr double kGridLockingPx = 0.4;
 
 Eigen::Vector2d Apply(const Eigen::Matrix3d& h, const Eigen::Vector2d& p) {
   const Eigen::Vector3d q = h * p.homogeneous();
@@ -53,6 +59,32 @@ std::optional<Eigen::Matrix3d> LocalHomography(const std::vector<Eigen::Vector2d
   return std::nullopt;
 }
 
+// The covariance [px^2] of a corner's error that sigma^2 A^-1 misses: the
+// error the two edges share along their length where they run close to a
+// pixel axis. Along an edge at angle theta to the nearest axis the edge's
+// sub-pixel phase advances by sin(theta) per pixel, so an edge of length L px
+// passes through L sin(theta) phases, and the phase-dependent error of the
+// gradient constraints on a sampled edge (pixel locking) averages out over
+// them. An edge within a few degrees of an axis keeps one phase: its pixels err
+// alike and agree with each other, so their scatter, and with it sigma^2 A^-1,
+// is smallest where the error is largest; and the phase moves slowly from
+// corner to corner, so a view's corners err together. Edge e gets the variance
+// (kGridLockingPx / (1 + L_e sin theta_e))^2 along its normal n_e; the corner,
+// where the edges meet, N^-1 diag(variances) N^-T with N = [n_u n_v]^T.
+// `directions` holds the edges' image directions, `lengths_px` their lengths.
+Eigen::Matrix2d GridLockingCovariance(const Eigen::Matrix2d& directions, const Eigen::Vector2d& lengths_px) {
+  Eigen::Matrix2d normals;
+  Eigen::Vector2d variances;
+  for (int e = 0; e < 2; ++e) {
+    const Eigen::Vector2d along = directions.col(e).normalized();
+    normals.row(e) = Eigen::Vector2d(-along.y(), along.x()).transpose();
+    const double sin_theta = std::min(std::abs(along.x()), std::abs(along.y()));
+    variances[e] = std::pow(kGridLockingPx / (1.0 + lengths_px[e] * sin_theta), 2);
+  }
+  const Eigen::Matrix2d inverse = normals.inverse();
+  return inverse * variances.asDiagonal() * inverse.transpose();
+}
+
 // Refines one ChArUco corner with the gradient constraint of Förstner &
 // Gülch (1987), the one cv::cornerSubPix solves: at every pixel q near the
 // corner p the grey gradient g(q) is perpendicular to q - p, so
@@ -63,7 +95,8 @@ std::optional<Eigen::Matrix3d> LocalHomography(const std::vector<Eigen::Vector2d
 // point on the board (through the local homography, re-centred on p) lies in
 // a cross around the corner that holds only the corner's two edges: the
 // strips of half-width `clear_m` along both edges, out to `arm_m`, less
-// kEdgeClearancePx in the image. Returns nothing when the cross is cut by the
+// kEdgeClearancePx in the image. The covariance is sigma^2 A^-1 plus
+// GridLockingCovariance(). Returns nothing when the cross is cut by the
 // image border, holds too little of either edge, or the corner moves more than
 // kMaxShiftPx.
 std::optional<Eigen::Vector2d> RefineCharucoCorner(const cv::Mat& gx, const cv::Mat& gy,
@@ -162,7 +195,9 @@ std::optional<Eigen::Vector2d> RefineCharucoCorner(const cv::Mat& gx, const cv::
         }
       }
       if (!(sum_w > 3)) return std::nullopt;
-      *covariance_px2 = sum_r2 / (sum_w - 2) * a.inverse();
+      *covariance_px2 = sum_r2 / (sum_w - 2) * a.inverse() +
+                        GridLockingCovariance(j.leftCols<2>(), Eigen::Vector2d(2 * reach_u * j.col(0).norm(),
+                                                                               2 * reach_v * j.col(1).norm()));
       break;
     }
   }

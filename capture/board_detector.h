@@ -32,9 +32,11 @@ struct BoardObservation {
 // small or oblique boards and biases the whole view) and made point-symmetric
 // about the corner (unbiased whatever the tone curve); corners whose cross
 // leaves the image or that move > 2 px are dropped; each has a covariance
-// (sigma^2 A^-1). Chessboard: cv::findChessboardCorners (all corners or
-// none), then cornerSubPix, no covariance. Returns an observation with no
-// corners when the board is not found; never throws on image content.
+// (sigma^2 A^-1, plus the error that edges near a pixel axis share along
+// their length, which their scatter cannot show). Chessboard:
+// cv::findChessboardCorners (all corners or none), then cornerSubPix, no
+// covariance. Returns an observation with no corners when the board is not
+// found; never throws on image content.
 BoardObservation DetectBoard(const cv::Mat& image, const BoardSpec& board);
 
 }  // namespace facework

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <vector>
 
+#include <Eigen/Geometry>
 #include <gtest/gtest.h>
 #include <opencv2/aruco/charuco.hpp>
 #include <opencv2/imgproc.hpp>
@@ -80,6 +81,38 @@ TEST(DetectBoard, CharucoCornersOnRenderedViews) {
               errors[errors.size() / 2], errors[errors.size() * 95 / 100], baseline[baseline.size() / 2],
               baseline[baseline.size() * 95 / 100], biases.back());
   EXPECT_LT(biases.back(), 0.2) << "worst mean error of a view [px]";
+}
+
+// A board square to the camera with its edges along the pixel axes, and the
+// same board rolled by 30 degrees: the gradient constraints of the aligned
+// edges scatter least, yet their corners must carry the larger covariance
+// (their pixels share one sub-pixel phase, whose error does not average out).
+TEST(DetectBoard, AxisAlignedEdgesCarryLargerCovariance) {
+  const Camera camera = MakeCameraRig(CameraRigOptions{}, 3)[0];
+  const BoardSpec board = DefaultCalibrationBoard();
+  const double px_per_m = 8000.0;
+  const cv::Mat pattern = DrawBoardPattern(board, px_per_m);
+  const FaceRenderer renderer(camera, CameraLook::Random(11), 12);
+  const Eigen::Vector3d centre(0.5 * board.squares_x * board.square_size_m,
+                               0.5 * board.squares_y * board.square_size_m, 0);
+  std::vector<double> median_sd_px;
+  for (const double roll_deg : {0.0, 30.0}) {
+    // Board x along image x, y down, the printed side (-z) towards the camera.
+    const Eigen::Quaterniond rotation(Eigen::AngleAxisd(roll_deg * M_PI / 180, Eigen::Vector3d::UnitZ()));
+    const Rigid3d camera_from_board(rotation, Eigen::Vector3d(0, 0, 0.5) - rotation * centre);
+    cv::Mat image;
+    int in_view = 0;
+    RenderBoardView(renderer, board, pattern, px_per_m, camera.world_from_camera * camera_from_board, 7, &image,
+                    &in_view);
+    const BoardObservation o = DetectBoard(image, board);
+    ASSERT_GE(o.size(), 20u) << "roll " << roll_deg;
+    std::vector<double> sds;
+    for (const Eigen::Matrix2d& cov : o.corner_covariances_px2) sds.push_back(std::sqrt(0.5 * cov.trace()));
+    std::sort(sds.begin(), sds.end());
+    median_sd_px.push_back(sds[sds.size() / 2]);
+  }
+  EXPECT_GT(median_sd_px[0], 2.0 * median_sd_px[1])
+      << "aligned " << median_sd_px[0] << " px, rolled " << median_sd_px[1] << " px";
 }
 
 TEST(DetectBoard, Empty) {
