@@ -12,7 +12,6 @@
 #include "capture/assignment.h"
 #include "core/error.h"
 #include "core/strings.h"
-#include "core/strings.h"
 #include "fitting/cost_functions/bead_projection_error.h"
 
 namespace facework {
