@@ -10,6 +10,9 @@
 // BeadTracker::PredictRois sizes them, lost beads looked for again, the
 // full frame searched every N frames, TrackSessionOptions::roi_refresh_frames
 // by default; those frames are scored and timed as full frames only).
+// "ours" is the detector without the disc fit of blobs touching another
+// colour (BeadDetectorOptions::fit_touching); the row "ours + disc fit" is
+// the detector tracking runs (TrackingDetectorOptions), on the same frames.
 // A bead counts as visible when >= 50 % of it is; a detection of a bead less
 // visible than that is neither right nor wrong. The renderer's visible
 // fraction (ground_truth/projections) counts only what the face hides, not
@@ -265,7 +268,7 @@ int main(int argc, char** argv) {
       }
       cameras.push_back(views);
     }
-    Score ours, ours_roi, blob_default, blob_tuned;
+    Score ours, ours_roi, blob_default, blob_tuned, ours_fit, ours_fit_cold, ours_fit_face;
     Score ours_face, ours_roi_face, blob_default_face, blob_tuned_face;  // under the renderer's fraction alone
     Score ours_cold, ours_roi_cold;                                      // timing only: frames cold in memory
     double window_px_per_frame = 0.0;                                    // ROI windows' area, before merging
@@ -279,7 +282,13 @@ int main(int argc, char** argv) {
     const BeadTrackerOptions tracker_options;
     tracking_options.Check();
     if (refresh_frames < 0) refresh_frames = tracking_options.roi_refresh_frames;
-    const BeadDetectorOptions& options = tracking_options.detector;
+    // "ours" is the detector alone, as fast as it goes (no disc fit of
+    // touching blobs); "ours + disc fit" is the one tracking runs
+    // (TrackingDetectorOptions), full frame.
+    BeadDetectorOptions options = tracking_options.detector;
+    options.fit_touching = false;
+    BeadDetectorOptions fitting = options;
+    fitting.fit_touching = true;
     cv::Mat work;  // the frame "just decoded", as in tracking
     for (size_t c = 0; c < cameras.size(); ++c) {
       // The colour model from this camera's first five frames.
@@ -288,6 +297,7 @@ int main(int argc, char** argv) {
       for (size_t f = 0; f < std::min<size_t>(5, cameras[c].size()); ++f) first.push_back(cameras[c][f].image);
       model.Learn(first, options.min_chroma);
       const BeadDetector detector(model, options);
+      const BeadDetector fitted(model, fitting);
       const std::vector<View>& views = cameras[c];
       // Both modes see each frame as tracking does, just decoded (copied
       // into one reused buffer, so warm in the cache), and the clock covers
@@ -302,9 +312,11 @@ int main(int argc, char** argv) {
         cold->frames++;
         return found;
       };
-      std::vector<std::vector<BeadDetection>> found(views.size()), roi_found(views.size());
+      std::vector<std::vector<BeadDetection>> found(views.size()), roi_found(views.size()), fit_found(views.size());
       for (size_t f = 0; f < views.size(); ++f) {
         found[f] = timed(views[f].image, &ours, &ours_cold, [&](const cv::Mat& m) { return detector.Detect(m); });
+        fit_found[f] =
+            timed(views[f].image, &ours_fit, &ours_fit_cold, [&](const cv::Mat& m) { return fitted.Detect(m); });
       }
       // ROI mode as tracking uses it (BeadTracker::PredictRois), chained on
       // its own detections from frame 0's full frame, each linked to the
@@ -418,6 +430,10 @@ int main(int argc, char** argv) {
         for (const BeadDetection& d : found[f]) p.push_back(d.centre_px), k.push_back(d.colour);
         std::vector<int> match_of_truth;
         Match(views[f], p, k, bead_colour, &ours, &ours_face, &match_of_truth);
+        std::vector<Eigen::Vector2d> pf;
+        std::vector<int> kf;
+        for (const BeadDetection& d : fit_found[f]) pf.push_back(d.centre_px), kf.push_back(d.colour);
+        Match(views[f], pf, kf, bead_colour, &ours_fit, &ours_fit_face);
         const std::vector<int> neighbours = Neighbourhood(views[f], bead_colour);
         for (size_t b = 0; b < match_of_truth.size(); ++b) {
           const int i = match_of_truth[b];
@@ -497,6 +513,7 @@ int main(int argc, char** argv) {
     }
     Print("ours, full frame", ours);
     Print("ours, ROI (previous detections)", ours_roi);
+    Print("ours + disc fit (tracking), full frame", ours_fit);
     std::printf(
         "  targets: recall >= 99 %%, precision >= 99.5 %%, median <= 0.15 px, p95 <= 0.5 px, >= 2000 frames/s\n");
     std::printf("  with a bead visible by the renderer's fraction alone (nearer beads not counted; before):\n");

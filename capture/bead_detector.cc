@@ -27,6 +27,19 @@ constexpr double kElongatedConfidence = 0.5;
 constexpr double kTouchingConfidence = 0.7;
 // The largest blob box refined [px].
 constexpr int kMaxRefineBox = 64;
+// The disc fit of a blob touching another colour: pixels this far beyond the
+// blob's box are fitted, except those within kHiddenPx of another bead's
+// pixel; kFitIterations Gauss-Newton steps of at most kFitStepPx each, a
+// result more than kMaxFitShiftPx from the centroid is not taken; the weight
+// of the radius prior (in pixels' worth of residual).
+constexpr int kFitMarginPx = 3;
+constexpr int kHiddenPx = 1;
+constexpr int kMaxFitBox = 64;
+constexpr int kFitIterations = 6;
+constexpr double kFitStepPx = 0.5;
+constexpr double kMaxFitShiftPx = 2.5;
+constexpr double kFitRadiusPrior = 0.1;
+constexpr double kFitConvergedPx = 0.01;  // a step this small ends the fit
 
 // Bits a..b (0 <= a <= b <= 63) of a row mask.
 inline uint64_t RowBits(int a, int b) { return (~uint64_t{0} >> (63 - (b - a))) << a; }
@@ -573,7 +586,7 @@ void BeadDetector::DetectInSpans(const cv::Mat& bgr, const cv::Range* spans, con
 }
 
 bool BeadDetector::RefineCentre(const cv::Mat& bgr, const void* runs_in, int root, Eigen::Vector2d* centre,
-                                bool* touching) const {
+                                bool* touching, bool* adjacent_out) const {
   const Run* runs = static_cast<const Run*>(runs_in);
   int x0 = bgr.cols, x1 = -1, y0 = bgr.rows, y1 = -1;
   for (int k = root; k >= 0; k = runs[k].next) {
@@ -601,7 +614,7 @@ bool BeadDetector::RefineCentre(const cv::Mat& bgr, const void* runs_in, int roo
   const int own = runs[root].colour;
   const int min_chroma = options_.min_chroma;
   double sw = runs[root].m.w, sx = runs[root].m.wx, sy = runs[root].m.wy;
-  bool touch = false;
+  bool touch = false, adjacent = false;
   for (int v = 0; v < h; ++v) {
     uint64_t near1 = wide1[v], near2 = wide2[v];
     if (v > 0) near1 |= wide1[v - 1], near2 |= wide2[v - 1];
@@ -623,9 +636,10 @@ bool BeadDetector::RefineCentre(const cv::Mat& bgr, const void* runs_in, int roo
       if (!in_ring && chroma < min_chroma) continue;
       const int colour = ColourOf(p[0], p[1], p[2], mx, chroma);
       if (colour != own) {
-        if (colour >= 0 && chroma >= min_chroma && !touch) {
+        if (colour >= 0 && chroma >= min_chroma) {
+          if (!touch) todo &= ring;
           touch = true;
-          todo &= ring;
+          adjacent |= in_ring;
         }
         continue;
       }
@@ -635,15 +649,155 @@ bool BeadDetector::RefineCentre(const cv::Mat& bgr, const void* runs_in, int roo
     }
   }
   *touching = touch;
+  *adjacent_out = adjacent;
   if (sw <= 0) return false;
   *centre = Eigen::Vector2d(sx / sw, sy / sw);
   return true;
 }
 
+bool BeadDetector::FitTouchingDisc(const cv::Mat& bgr, const void* runs_in, int root, Eigen::Vector2d* centre) const {
+  const Run* runs = static_cast<const Run*>(runs_in);
+  const int own = runs[root].colour;
+  int x0 = bgr.cols, x1 = -1, y0 = bgr.rows, y1 = -1;
+  for (int k = root; k >= 0; k = runs[k].next) {
+    x0 = std::min(x0, runs[k].x0), x1 = std::max(x1, runs[k].x1);
+    y0 = std::min(y0, runs[k].y), y1 = std::max(y1, runs[k].y);
+  }
+  // Pixels are read in the blob's box plus the fit's margin plus the mask's
+  // reach, one bit a pixel per row.
+  constexpr int kReach = kFitMarginPx + kHiddenPx;
+  const int bx0 = std::max(0, x0 - kReach), bx1 = std::min(bgr.cols - 1, x1 + kReach);
+  const int by0 = std::max(0, y0 - kReach), by1 = std::min(bgr.rows - 1, y1 + kReach);
+  const int w = bx1 - bx0 + 1, h = by1 - by0 + 1;
+  if (w > kMaxFitBox || h > kMaxFitBox) return false;
+  static_assert(kMaxFitBox <= 64 && kHiddenPx == 1, "one 64-bit mask a row, a mask reach of one pixel");
+  const uint64_t in_box = RowBits(0, w - 1);
+  // The blob's pixels and its chessboard dilation by two: the pixels of its
+  // colour there are its bead's; farther ones are other beads'.
+  uint64_t blob[kMaxFitBox], near[kMaxFitBox], other[kMaxFitBox];
+  std::fill(blob, blob + h, uint64_t{0});
+  for (int k = root; k >= 0; k = runs[k].next) blob[runs[k].y - by0] |= RowBits(runs[k].x0 - bx0, runs[k].x1 - bx0);
+  for (int v = 0; v < h; ++v) {
+    const uint64_t one = blob[v] | blob[v] << 1 | blob[v] >> 1;
+    other[v] = (one | one << 1 | one >> 1) & in_box;  // rows dilated, as scratch
+  }
+  for (int v = 0; v < h; ++v) {
+    near[v] = other[v];
+    for (int dv = -2; dv <= 2; ++dv) {
+      if (dv != 0 && v + dv >= 0 && v + dv < h) near[v] |= other[v + dv];
+    }
+  }
+  // The observed coverage (the centroid's weight, 0 off the bead's colour),
+  // and the pixels of other beads: of another palette colour at the
+  // detection threshold, or of this colour but apart from the blob.
+  const int min_chroma = options_.min_chroma;
+  float observed[kMaxFitBox * kMaxFitBox];
+  double sw = 0, sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0;
+  for (int v = 0; v < h; ++v) {
+    const uint8_t* row = bgr.ptr<uint8_t>(by0 + v) + 3 * bx0;
+    uint64_t others = 0;
+    for (int x = 0; x < w; ++x) {
+      const uint8_t* p = row + 3 * x;
+      const int mx = std::max({p[0], p[1], p[2]}), chroma = mx - std::min({p[0], p[1], p[2]});
+      float o = 0.0f;
+      if (chroma >= kRingMinChroma) {
+        const int colour = ColourOf(p[0], p[1], p[2], mx, chroma);
+        const bool mine = colour == own && ((near[v] >> x) & 1);
+        if (mine) {
+          o = PixelWeight(mx, chroma);
+          sw += o, sx += o * x, sy += o * v, sxx += o * x * x, syy += o * v * v, sxy += o * x * v;
+        } else if (colour >= 0 && (colour == own || chroma >= min_chroma)) {
+          others |= uint64_t{1} << x;
+        }
+      }
+      observed[v * kMaxFitBox + x] = o;
+    }
+    other[v] = others;
+  }
+  if (sw <= 0) return false;
+  // Radius prior from the spread along the major axis: a disc cut by a chord
+  // up to its centre keeps the variance r^2 / 4 along the chord.
+  const double mean_x = sx / sw, mean_y = sy / sw;
+  const double cxx = sxx / sw - mean_x * mean_x + 1.0 / 12, cyy = syy / sw - mean_y * mean_y + 1.0 / 12;
+  const double cxy = sxy / sw - mean_x * mean_y;
+  const double half_trace = 0.5 * (cxx + cyy);
+  const double major = half_trace + std::sqrt(std::max(0.0, half_trace * half_trace - (cxx * cyy - cxy * cxy)));
+  const double r_prior = std::round(2048.0 * std::sqrt(major)) / 1024.0;
+  // The pixels the fit reads: inside the blob's box plus the margin, and not
+  // within kHiddenPx of another bead's pixel, where this bead may be hidden
+  // or its colour mixed with the other's.
+  // Structure of arrays, padded to whole groups of kLanes with pixels that
+  // weigh nothing, so that the loop below runs branch-free in lanes.
+  constexpr int kLanes = 8;
+  alignas(32) float px[kMaxFitBox * kMaxFitBox + kLanes], py[kMaxFitBox * kMaxFitBox + kLanes];
+  alignas(32) float po[kMaxFitBox * kMaxFitBox + kLanes], pw[kMaxFitBox * kMaxFitBox + kLanes];
+  int count = 0;
+  for (int v = 0; v < h; ++v) {
+    if (by0 + v < y0 - kFitMarginPx || by0 + v > y1 + kFitMarginPx) continue;
+    uint64_t hidden = other[v] | other[v] << 1 | other[v] >> 1;
+    if (v > 0) hidden |= other[v - 1] | other[v - 1] << 1 | other[v - 1] >> 1;
+    if (v + 1 < h) hidden |= other[v + 1] | other[v + 1] << 1 | other[v + 1] >> 1;
+    for (int x = 0; x < w; ++x) {
+      if (bx0 + x < x0 - kFitMarginPx || bx0 + x > x1 + kFitMarginPx || ((hidden >> x) & 1)) continue;
+      px[count] = static_cast<float>(x), py[count] = static_cast<float>(v);
+      po[count] = observed[v * kMaxFitBox + x], pw[count] = 1.0f;
+      ++count;
+    }
+  }
+  for (; count % kLanes != 0; ++count) px[count] = py[count] = po[count] = pw[count] = 0.0f;
+  // Gauss-Newton on the disc's centre and radius: the model coverage of a
+  // pixel at distance d from the centre is clamp(r - d + 1/2, 0, 1) (a 1-px
+  // edge ramp), the residual model - observed, plus kFitRadiusPrior (r -
+  // r_prior) as a weak prior that keeps a deeply hidden disc's radius from
+  // collapsing. Only pixels on the ramp have a gradient.
+  // The start, and the prior, on a 1/1024-px grid: ROI mode can sum the
+  // same centroid in another order (a rim pixel in the blob or in its ring),
+  // and the fit must not carry that last-bit difference on.
+  const auto grid = [](double v) { return std::round(v * 1024.0) / 1024.0; };
+  double cx = grid(centre->x()) - bx0, cy = grid(centre->y()) - by0, r = grid(r_prior);
+  for (int iteration = 0; iteration < kFitIterations; ++iteration) {
+    // Per-lane sums of the normal equations: xx, xy, xr, yy, yr, rr, x, y, r.
+    float sums[9][kLanes] = {};
+    const float fcx = static_cast<float>(cx), fcy = static_cast<float>(cy), fr = static_cast<float>(r) + 0.5f;
+    for (int i = 0; i < count; i += kLanes) {
+      for (int l = 0; l < kLanes; ++l) {
+        const float dx = px[i + l] - fcx, dy = py[i + l] - fcy;
+        const float d = std::sqrt(dx * dx + dy * dy);
+        const float u = fr - d;
+        const float on = pw[i + l] * static_cast<float>(u > 0.0f) * static_cast<float>(u < 1.0f);
+        const float inv = on / std::max(d, 1e-3f);
+        const float jx = dx * inv, jy = dy * inv, e = (u - po[i + l]) * on;
+        sums[0][l] += jx * jx, sums[1][l] += jx * jy, sums[2][l] += jx, sums[3][l] += jy * jy, sums[4][l] += jy;
+        sums[5][l] += on, sums[6][l] += jx * e, sums[7][l] += jy * e, sums[8][l] += e;
+      }
+    }
+    double t[9];
+    for (int k = 0; k < 9; ++k) {
+      t[k] = 0.0;
+      for (int l = 0; l < kLanes; ++l) t[k] += sums[k][l];
+    }
+    Eigen::Matrix3d normal;
+    normal << t[0], t[1], t[2], t[1], t[3], t[4], t[2], t[4], t[5] + kFitRadiusPrior;
+    const Eigen::Vector3d gradient(t[6], t[7], t[8] + kFitRadiusPrior * (r - r_prior));
+    const Eigen::Vector3d step = normal.ldlt().solve(-gradient);
+    if (!step.allFinite()) return false;
+    cx += std::clamp(step(0), -kFitStepPx, kFitStepPx);
+    cy += std::clamp(step(1), -kFitStepPx, kFitStepPx);
+    r += std::clamp(step(2), -kFitStepPx, kFitStepPx);
+    if (step.squaredNorm() < kFitConvergedPx * kFitConvergedPx) break;
+  }
+  const Eigen::Vector2d fitted(cx + bx0, cy + by0);
+  if (!(r > 0.5) || !((fitted - *centre).norm() <= kMaxFitShiftPx)) return false;
+  *centre = fitted;
+  return true;
+}
+
 void BeadDetector::Refine(const cv::Mat& bgr, const void* runs, int root, BeadDetection* d) const {
   Eigen::Vector2d centre;
-  bool touching = false;
-  if (RefineCentre(bgr, runs, root, &centre, &touching)) d->centre_px = centre;
+  bool touching = false, adjacent = false;
+  if (RefineCentre(bgr, runs, root, &centre, &touching, &adjacent)) d->centre_px = centre;
+  // Only a blob with another colour in its ring can have lost a side to it.
+  if (touching && options_.fit_touching) FitTouchingDisc(bgr, runs, root, &d->centre_px);
   if (touching) d->confidence *= kTouchingConfidence;
 }
 

@@ -78,6 +78,19 @@ struct BeadDetectorOptions {
   // occluding edge (centres closer than the sum of the equivalent radii
   // sqrt(area / pi) + 1 px).
   bool drop_fragments = true;
+  // A bead touching one of another colour (one partly in front of the
+  // other) loses its side towards it: that side is hidden, or its pixels mix
+  // the two colours (colour subsampling, anti-aliasing) into hues of either,
+  // of neither or of skin. When true, the centre of such a blob is that of
+  // the disc c, r that best fits the pixels' observed coverage (the
+  // centroid's saturation weight) in the blob's box plus 3 px, leaving out
+  // the pixels within 1 px of another bead's: a few Gauss-Newton steps on
+  // sum (clamp(r - |p - c| + 1/2, 0, 1) - coverage(p))^2 from the centroid,
+  // with a weak prior on r from the blob's spread along its major axis (a
+  // disc cut up to its centre keeps the variance r^2 / 4 along the cut).
+  // It costs a quarter to a third of the detector's time (half in ROI mode),
+  // so it is off here; tracking turns it on (TrackingDetectorOptions()).
+  bool fit_touching = false;
   void Check() const;
 };
 
@@ -123,8 +136,16 @@ class BeadDetector {
   // The centroid of the blob whose union-find root run is `root` (runs: the
   // detector's run list) over its pixels and the pixels of its colour within
   // one pixel of it, weighted by saturation; false when its box is too large.
-  // `touching`: a pixel of another palette colour lies within 2 px.
-  bool RefineCentre(const cv::Mat& bgr, const void* runs, int root, Eigen::Vector2d* centre, bool* touching) const;
+  // `touching`: a pixel of another palette colour lies within 2 px;
+  // `adjacent`: one lies within 1 px.
+  bool RefineCentre(const cv::Mat& bgr, const void* runs, int root, Eigen::Vector2d* centre, bool* touching,
+                    bool* adjacent) const;
+  // Moves `centre` (the blob's refined centroid) to the centre of the disc
+  // that best explains the coverage of the blob's colour around it, leaving
+  // out the pixels next to other beads (see
+  // BeadDetectorOptions::fit_touching); false, and `centre` unchanged, when
+  // the fit fails or moves it too far.
+  bool FitTouchingDisc(const cv::Mat& bgr, const void* runs, int root, Eigen::Vector2d* centre) const;
   // Applies RefineCentre to `d` and lowers its confidence when touching.
   void Refine(const cv::Mat& bgr, const void* runs, int root, BeadDetection* d) const;
   // Centroid weight of a pixel of the given max and chroma.

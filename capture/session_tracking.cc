@@ -225,6 +225,12 @@ std::vector<Trajectory> ReadSessionTracks(const Session& session, const fs::path
   return tracks;
 }
 
+BeadDetectorOptions TrackingDetectorOptions() {
+  BeadDetectorOptions options;
+  options.fit_touching = true;
+  return options;
+}
+
 MarkerSet TriangulateTracks(const Session& session, const Calibration& calibration,
                             const std::vector<Trajectory>& tracks, const TriangulationOptions& options, int threads,
                             JobControl& job) {

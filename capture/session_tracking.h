@@ -18,8 +18,13 @@
 
 namespace facework {
 
+// The detector as tracking runs it: with the disc fit of blobs that touch
+// another colour (BeadDetectorOptions::fit_touching), since tracking waits
+// on decoding the frames far more than on the detector.
+BeadDetectorOptions TrackingDetectorOptions();
+
 struct TrackSessionOptions {
-  BeadDetectorOptions detector;
+  BeadDetectorOptions detector = TrackingDetectorOptions();
   BeadTrackerOptions tracker;
   // Frames per camera whose chromatic pixels teach the colour model.
   int colour_learning_frames = 5;

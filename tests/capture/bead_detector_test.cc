@@ -86,10 +86,17 @@ Tally Score(const Frame& f, const std::vector<BeadDetection>& found) {
   return t;
 }
 
-BeadDetector MakeDetector(const Frame& first) {
+BeadDetector MakeDetector(const Frame& first, const BeadDetectorOptions& options = BeadDetectorOptions()) {
   BeadColourModel model = BeadColourModel::FromPalette(DefaultPalette());
-  model.Learn({first.image}, BeadDetectorOptions().min_chroma);
-  return BeadDetector(model, BeadDetectorOptions());
+  model.Learn({first.image}, options.min_chroma);
+  return BeadDetector(model, options);
+}
+
+// The detector's options without and with the disc fit of touching blobs.
+std::vector<BeadDetectorOptions> WithoutAndWithFit() {
+  BeadDetectorOptions fit;
+  fit.fit_touching = true;
+  return {BeadDetectorOptions(), fit};
 }
 
 TEST(BeadDetector, FindsTheVisibleBeads) {
@@ -258,6 +265,52 @@ TEST(BeadDetector, SplitsBeadsThatTouch) {
   EXPECT_LT((merged[0].centre_px - 0.5 * (a + b)).norm(), 0.3);
 }
 
+TEST(BeadDetector, CentreOfABeadPartlyBehindOneOfAnotherColour) {
+  // A blue disc partly behind a nearer green one, anti-aliased (4 x 4
+  // supersampled, so the pixels of their shared edge mix the two colours),
+  // at sub-pixel offsets: the hidden disc's centre is that of the disc, not
+  // of its visible part, which lies away from the green one.
+  const cv::Vec3b green(60, 190, 30);
+  const double radius = 3.2;
+  double worst_fit = 0, worst_centroid = 0;
+  for (const double dx : {4.4, 4.9, 5.4}) {
+    for (const double phase : {0.0, 0.3, 0.6}) {
+      const Eigen::Vector2d hidden(40.2 + phase, 31.7 + 0.5 * phase), front = hidden + Eigen::Vector2d(dx, 0.4);
+      cv::Mat image(64, 96, CV_8UC3, cv::Scalar(120, 130, 140));
+      for (int y = 0; y < image.rows; ++y) {
+        for (int x = 0; x < image.cols; ++x) {
+          int sum[3] = {0, 0, 0};
+          for (int s = 0; s < 16; ++s) {
+            const Eigen::Vector2d p(x + (s % 4 + 0.5) / 4 - 0.5, y + (s / 4 + 0.5) / 4 - 0.5);
+            const cv::Vec3b& colour = (p - front).norm() <= radius    ? green
+                                      : (p - hidden).norm() <= radius ? kBlue
+                                                                      : image.at<cv::Vec3b>(y, x);
+            for (int c = 0; c < 3; ++c) sum[c] += colour[c];
+          }
+          for (int c = 0; c < 3; ++c) image.at<cv::Vec3b>(y, x)[c] = static_cast<uint8_t>((sum[c] + 8) / 16);
+        }
+      }
+      BeadDetectorOptions with;
+      with.fit_touching = true;
+      for (const bool fit : {true, false}) {
+        const std::vector<BeadDetection> found = (fit ? BlueDetector(with) : BlueDetector()).Detect(image);
+        ASSERT_EQ(found.size(), 2u) << dx << " " << phase;
+        const BeadDetection& blue = found[0].colour == 0 ? found[0] : found[1];
+        const BeadDetection& other = found[0].colour == 0 ? found[1] : found[0];
+        ASSERT_EQ(blue.colour, 0);
+        const double error = (blue.centre_px - hidden).norm();
+        (fit ? worst_fit : worst_centroid) = std::max(fit ? worst_fit : worst_centroid, error);
+        if (fit) {
+          EXPECT_LT(error, 0.3) << dx << " " << phase;
+          EXPECT_LT((other.centre_px - front).norm(), 0.3) << dx << " " << phase;
+        }
+      }
+    }
+  }
+  // The visible part's centroid is off by much more.
+  EXPECT_GT(worst_centroid, 2 * worst_fit);
+}
+
 TEST(BeadDetector, KeepsAMotionBlurredBeadWhole) {
   const Eigen::Vector2d from(38.2, 30.4), to(47.0, 33.5);  // a streak without a waist
   const std::vector<BeadDetection> found = BlueDetector().Detect(DrawDiscs({{from, to}}, 3.6, kBlue));
@@ -344,50 +397,56 @@ TEST(BeadDetector, DropsFragmentsOfABead) {
 
 TEST(BeadDetector, RoiModeWithOverlappingAndWholeFrameWindows) {
   const Frame f = Render(-20.0, 0.6, 6);
-  const BeadDetector detector = MakeDetector(f);
-  const std::vector<BeadDetection> full = detector.Detect(f.image);
-  ASSERT_GT(full.size(), 50u);
-  const auto same = [](const std::vector<BeadDetection>& a, const std::vector<BeadDetection>& b) {
-    if (a.size() != b.size()) return false;
-    for (const BeadDetection& d : a) {
-      bool found = false;
-      for (const BeadDetection& e : b) {
-        found |= (e.centre_px - d.centre_px).norm() < 1e-9 && e.colour == d.colour && e.area_px == d.area_px;
+  for (const BeadDetectorOptions& options : WithoutAndWithFit()) {
+    SCOPED_TRACE(options.fit_touching ? "with the disc fit" : "without the disc fit");
+    const BeadDetector detector = MakeDetector(f, options);
+    const std::vector<BeadDetection> full = detector.Detect(f.image);
+    ASSERT_GT(full.size(), 50u);
+    const auto same = [](const std::vector<BeadDetection>& a, const std::vector<BeadDetection>& b) {
+      if (a.size() != b.size()) return false;
+      for (const BeadDetection& d : a) {
+        bool found = false;
+        for (const BeadDetection& e : b) {
+          found |= (e.centre_px - d.centre_px).norm() < 1e-9 && e.colour == d.colour && e.area_px == d.area_px;
+        }
+        if (!found) return false;
       }
-      if (!found) return false;
+      return true;
+    };
+    EXPECT_TRUE(same(detector.DetectInRois(f.image, {cv::Rect(0, 0, f.image.cols, f.image.rows)}), full));
+    EXPECT_TRUE(same(detector.DetectInRois(f.image, {cv::Rect(-10, -10, 1000, 1000)}), full));
+    // Many windows, overlapping and adjacent, with odd edges: the union is the
+    // whole frame.
+    std::vector<cv::Rect> windows;
+    std::mt19937 rng(7);
+    for (int y = 0; y < f.image.rows; y += 37) {
+      for (int x = 0; x < f.image.cols; x += 29) {
+        windows.emplace_back(x - static_cast<int>(rng() % 5), y - static_cast<int>(rng() % 5), 33 + rng() % 3, 41);
+      }
     }
-    return true;
-  };
-  EXPECT_TRUE(same(detector.DetectInRois(f.image, {cv::Rect(0, 0, f.image.cols, f.image.rows)}), full));
-  EXPECT_TRUE(same(detector.DetectInRois(f.image, {cv::Rect(-10, -10, 1000, 1000)}), full));
-  // Many windows, overlapping and adjacent, with odd edges: the union is the
-  // whole frame.
-  std::vector<cv::Rect> windows;
-  std::mt19937 rng(7);
-  for (int y = 0; y < f.image.rows; y += 37) {
-    for (int x = 0; x < f.image.cols; x += 29) {
-      windows.emplace_back(x - static_cast<int>(rng() % 5), y - static_cast<int>(rng() % 5), 33 + rng() % 3, 41);
-    }
+    EXPECT_TRUE(same(detector.DetectInRois(f.image, windows), full));
   }
-  EXPECT_TRUE(same(detector.DetectInRois(f.image, windows), full));
 }
 
 TEST(BeadDetector, ThreadSafeAndDeterministic) {
   std::vector<Frame> frames;
   for (int i = 0; i < 4; ++i) frames.push_back(Render(-30.0 + 20 * i, 0.2 * i, 10 + i));
-  const BeadDetector detector = MakeDetector(frames[0]);
-  std::vector<std::vector<BeadDetection>> serial;
-  for (const Frame& f : frames) serial.push_back(detector.Detect(f.image));
-  std::vector<std::vector<BeadDetection>> parallel(16);
-  ParallelFor(0, 16, 4, [&](int64_t i) {
-    const cv::Mat& image = frames[i % 4].image;
-    parallel[i] = i % 2 ? detector.Detect(image) : detector.DetectInRois(image, {cv::Rect(0, 0, 640, 480)});
-  });
-  for (int i = 0; i < 16; ++i) {
-    ASSERT_EQ(parallel[i].size(), serial[i % 4].size()) << i;
-    for (size_t k = 0; k < parallel[i].size(); ++k) {
-      EXPECT_EQ(parallel[i][k].centre_px, serial[i % 4][k].centre_px) << i;
-      EXPECT_EQ(parallel[i][k].colour, serial[i % 4][k].colour) << i;
+  for (const BeadDetectorOptions& options : WithoutAndWithFit()) {
+    SCOPED_TRACE(options.fit_touching ? "with the disc fit" : "without the disc fit");
+    const BeadDetector detector = MakeDetector(frames[0], options);
+    std::vector<std::vector<BeadDetection>> serial;
+    for (const Frame& f : frames) serial.push_back(detector.Detect(f.image));
+    std::vector<std::vector<BeadDetection>> parallel(16);
+    ParallelFor(0, 16, 4, [&](int64_t i) {
+      const cv::Mat& image = frames[i % 4].image;
+      parallel[i] = i % 2 ? detector.Detect(image) : detector.DetectInRois(image, {cv::Rect(0, 0, 640, 480)});
+    });
+    for (int i = 0; i < 16; ++i) {
+      ASSERT_EQ(parallel[i].size(), serial[i % 4].size()) << i;
+      for (size_t k = 0; k < parallel[i].size(); ++k) {
+        EXPECT_EQ(parallel[i][k].centre_px, serial[i % 4][k].centre_px) << i;
+        EXPECT_EQ(parallel[i][k].colour, serial[i % 4][k].colour) << i;
+      }
     }
   }
 }
