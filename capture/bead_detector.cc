@@ -586,7 +586,7 @@ void BeadDetector::DetectInSpans(const cv::Mat& bgr, const cv::Range* spans, con
 }
 
 bool BeadDetector::RefineCentre(const cv::Mat& bgr, const void* runs_in, int root, Eigen::Vector2d* centre,
-                                bool* touching, bool* adjacent_out) const {
+                                bool* touching) const {
   const Run* runs = static_cast<const Run*>(runs_in);
   int x0 = bgr.cols, x1 = -1, y0 = bgr.rows, y1 = -1;
   for (int k = root; k >= 0; k = runs[k].next) {
@@ -614,7 +614,7 @@ bool BeadDetector::RefineCentre(const cv::Mat& bgr, const void* runs_in, int roo
   const int own = runs[root].colour;
   const int min_chroma = options_.min_chroma;
   double sw = runs[root].m.w, sx = runs[root].m.wx, sy = runs[root].m.wy;
-  bool touch = false, adjacent = false;
+  bool touch = false;
   for (int v = 0; v < h; ++v) {
     uint64_t near1 = wide1[v], near2 = wide2[v];
     if (v > 0) near1 |= wide1[v - 1], near2 |= wide2[v - 1];
@@ -636,10 +636,9 @@ bool BeadDetector::RefineCentre(const cv::Mat& bgr, const void* runs_in, int roo
       if (!in_ring && chroma < min_chroma) continue;
       const int colour = ColourOf(p[0], p[1], p[2], mx, chroma);
       if (colour != own) {
-        if (colour >= 0 && chroma >= min_chroma) {
-          if (!touch) todo &= ring;
+        if (colour >= 0 && chroma >= min_chroma && !touch) {
           touch = true;
-          adjacent |= in_ring;
+          todo &= ring;
         }
         continue;
       }
@@ -649,7 +648,6 @@ bool BeadDetector::RefineCentre(const cv::Mat& bgr, const void* runs_in, int roo
     }
   }
   *touching = touch;
-  *adjacent_out = adjacent;
   if (sw <= 0) return false;
   *centre = Eigen::Vector2d(sx / sw, sy / sw);
   return true;
@@ -794,9 +792,9 @@ bool BeadDetector::FitTouchingDisc(const cv::Mat& bgr, const void* runs_in, int 
 
 void BeadDetector::Refine(const cv::Mat& bgr, const void* runs, int root, BeadDetection* d) const {
   Eigen::Vector2d centre;
-  bool touching = false, adjacent = false;
-  if (RefineCentre(bgr, runs, root, &centre, &touching, &adjacent)) d->centre_px = centre;
-  // Only a blob with another colour in its ring can have lost a side to it.
+  bool touching = false;
+  if (RefineCentre(bgr, runs, root, &centre, &touching)) d->centre_px = centre;
+  // Only a blob with another colour within 2 px can have lost a side to it.
   if (touching && options_.fit_touching) FitTouchingDisc(bgr, runs, root, &d->centre_px);
   if (touching) d->confidence *= kTouchingConfidence;
 }

@@ -136,10 +136,8 @@ class BeadDetector {
   // The centroid of the blob whose union-find root run is `root` (runs: the
   // detector's run list) over its pixels and the pixels of its colour within
   // one pixel of it, weighted by saturation; false when its box is too large.
-  // `touching`: a pixel of another palette colour lies within 2 px;
-  // `adjacent`: one lies within 1 px.
-  bool RefineCentre(const cv::Mat& bgr, const void* runs, int root, Eigen::Vector2d* centre, bool* touching,
-                    bool* adjacent) const;
+  // `touching`: a pixel of another palette colour lies within 2 px.
+  bool RefineCentre(const cv::Mat& bgr, const void* runs, int root, Eigen::Vector2d* centre, bool* touching) const;
   // Moves `centre` (the blob's refined centroid) to the centre of the disc
   // that best explains the coverage of the blob's colour around it, leaving
   // out the pixels next to other beads (see
