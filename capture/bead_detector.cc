@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 #include <Eigen/Cholesky>
@@ -271,6 +272,39 @@ void DropFragments(const BeadDetectorOptions& options, std::vector<BeadDetection
     if (!drop[i]) d[kept++] = d[i];
   }
   d.resize(kept);
+}
+
+// The bounding box of the blob whose union-find root run is `root`.
+struct BlobBox {
+  int x0, x1, y0, y1;
+};
+
+BlobBox BoxOf(const Run* runs, int root) {
+  BlobBox b{std::numeric_limits<int>::max(), -1, std::numeric_limits<int>::max(), -1};
+  for (int k = root; k >= 0; k = runs[k].next) {
+    b.x0 = std::min(b.x0, runs[k].x0), b.x1 = std::max(b.x1, runs[k].x1);
+    b.y0 = std::min(b.y0, runs[k].y), b.y1 = std::max(b.y1, runs[k].y);
+  }
+  return b;
+}
+
+// The blob's pixels as one bit a pixel per row of the h rows of a window
+// whose corner is (bx0, by0) and that holds the blob.
+void BlobRows(const Run* runs, int root, int bx0, int by0, int h, uint64_t* rows) {
+  std::fill(rows, rows + h, uint64_t{0});
+  for (int k = root; k >= 0; k = runs[k].next) rows[runs[k].y - by0] |= RowBits(runs[k].x0 - bx0, runs[k].x1 - bx0);
+}
+
+// The chessboard dilation by one pixel of h row masks, clipped to the
+// window's columns `in_box`: a pixel is set when one of its 8 neighbours or
+// itself is.
+void DilateRows(const uint64_t* in, int h, uint64_t in_box, uint64_t* out) {
+  for (int v = 0; v < h; ++v) {
+    uint64_t m = in[v];
+    if (v > 0) m |= in[v - 1];
+    if (v + 1 < h) m |= in[v + 1];
+    out[v] = (m | m << 1 | m >> 1) & in_box;
+  }
 }
 
 }  // namespace
@@ -588,43 +622,30 @@ void BeadDetector::DetectInSpans(const cv::Mat& bgr, const cv::Range* spans, con
 bool BeadDetector::RefineCentre(const cv::Mat& bgr, const void* runs_in, int root, Eigen::Vector2d* centre,
                                 bool* touching) const {
   const Run* runs = static_cast<const Run*>(runs_in);
-  int x0 = bgr.cols, x1 = -1, y0 = bgr.rows, y1 = -1;
-  for (int k = root; k >= 0; k = runs[k].next) {
-    x0 = std::min(x0, runs[k].x0), x1 = std::max(x1, runs[k].x1);
-    y0 = std::min(y0, runs[k].y), y1 = std::max(y1, runs[k].y);
-  }
+  const BlobBox box = BoxOf(runs, root);
   // The blob's box with a margin, one bit a pixel per row (at most 64 wide),
-  // and its chessboard dilations by one and two pixels: OR of the rows within
-  // r of the horizontally dilated rows. Only the ring pixels are then read.
-  const int bx0 = std::max(0, x0 - kTouchPx), bx1 = std::min(bgr.cols - 1, x1 + kTouchPx);
-  const int by0 = std::max(0, y0 - kTouchPx), by1 = std::min(bgr.rows - 1, y1 + kTouchPx);
+  // and its chessboard dilations by one and two pixels. Only the ring pixels
+  // are then read.
+  const int bx0 = std::max(0, box.x0 - kTouchPx), bx1 = std::min(bgr.cols - 1, box.x1 + kTouchPx);
+  const int by0 = std::max(0, box.y0 - kTouchPx), by1 = std::min(bgr.rows - 1, box.y1 + kTouchPx);
   const int w = bx1 - bx0 + 1, h = by1 - by0 + 1;
   if (w > kMaxRefineBox || h > kMaxRefineBox) return false;
   static_assert(kMaxRefineBox <= 64 && kTouchPx == 2 && kRingPx == 1, "one 64-bit mask a row, rings of 1 and 2 px");
-  uint64_t blob[kMaxRefineBox], wide1[kMaxRefineBox], wide2[kMaxRefineBox];
-  std::fill(blob, blob + h, uint64_t{0});
-  for (int k = root; k >= 0; k = runs[k].next) blob[runs[k].y - by0] |= RowBits(runs[k].x0 - bx0, runs[k].x1 - bx0);
+  uint64_t blob[kMaxRefineBox], near1[kMaxRefineBox], near2[kMaxRefineBox];
+  BlobRows(runs, root, bx0, by0, h, blob);
   const uint64_t in_box = RowBits(0, w - 1);
-  for (int v = 0; v < h; ++v) {
-    wide1[v] = blob[v] | blob[v] << 1 | blob[v] >> 1;
-    wide2[v] = (wide1[v] | wide1[v] << 1 | wide1[v] >> 1) & in_box;
-    wide1[v] &= in_box;
-  }
+  DilateRows(blob, h, in_box, near1);
+  DilateRows(near1, h, in_box, near2);
   // The blob's own pixels are in its moments already (the root's, summed).
   const int own = runs[root].colour;
   const int min_chroma = options_.min_chroma;
   double sw = runs[root].m.w, sx = runs[root].m.wx, sy = runs[root].m.wy;
   bool touch = false;
   for (int v = 0; v < h; ++v) {
-    uint64_t near1 = wide1[v], near2 = wide2[v];
-    if (v > 0) near1 |= wide1[v - 1], near2 |= wide2[v - 1];
-    if (v > 1) near2 |= wide2[v - 2];
-    if (v + 1 < h) near1 |= wide1[v + 1], near2 |= wide2[v + 1];
-    if (v + 2 < h) near2 |= wide2[v + 2];
-    const uint64_t ring = near1 & ~blob[v];
+    const uint64_t ring = near1[v] & ~blob[v];
     // Pixels two away only tell whether another colour touches: once one
     // does, the ring alone is left to read.
-    uint64_t todo = touch ? ring : near2 & ~blob[v];
+    uint64_t todo = touch ? ring : near2[v] & ~blob[v];
     const uint8_t* row = bgr.ptr<uint8_t>(by0 + v) + 3 * bx0;
     while (todo != 0) {
       const int x = LowestBit(todo);
@@ -656,11 +677,8 @@ bool BeadDetector::RefineCentre(const cv::Mat& bgr, const void* runs_in, int roo
 bool BeadDetector::FitTouchingDisc(const cv::Mat& bgr, const void* runs_in, int root, Eigen::Vector2d* centre) const {
   const Run* runs = static_cast<const Run*>(runs_in);
   const int own = runs[root].colour;
-  int x0 = bgr.cols, x1 = -1, y0 = bgr.rows, y1 = -1;
-  for (int k = root; k >= 0; k = runs[k].next) {
-    x0 = std::min(x0, runs[k].x0), x1 = std::max(x1, runs[k].x1);
-    y0 = std::min(y0, runs[k].y), y1 = std::max(y1, runs[k].y);
-  }
+  const BlobBox box = BoxOf(runs, root);
+  const int x0 = box.x0, x1 = box.x1, y0 = box.y0, y1 = box.y1;
   // Pixels are read in the blob's box plus the fit's margin plus the mask's
   // reach, one bit a pixel per row.
   constexpr int kReach = kFitMarginPx + kHiddenPx;
@@ -672,19 +690,10 @@ bool BeadDetector::FitTouchingDisc(const cv::Mat& bgr, const void* runs_in, int 
   const uint64_t in_box = RowBits(0, w - 1);
   // The blob's pixels and its chessboard dilation by two: the pixels of its
   // colour there are its bead's; farther ones are other beads'.
-  uint64_t blob[kMaxFitBox], near[kMaxFitBox], other[kMaxFitBox];
-  std::fill(blob, blob + h, uint64_t{0});
-  for (int k = root; k >= 0; k = runs[k].next) blob[runs[k].y - by0] |= RowBits(runs[k].x0 - bx0, runs[k].x1 - bx0);
-  for (int v = 0; v < h; ++v) {
-    const uint64_t one = blob[v] | blob[v] << 1 | blob[v] >> 1;
-    other[v] = (one | one << 1 | one >> 1) & in_box;  // rows dilated, as scratch
-  }
-  for (int v = 0; v < h; ++v) {
-    near[v] = other[v];
-    for (int dv = -2; dv <= 2; ++dv) {
-      if (dv != 0 && v + dv >= 0 && v + dv < h) near[v] |= other[v + dv];
-    }
-  }
+  uint64_t blob[kMaxFitBox], near1[kMaxFitBox], near[kMaxFitBox], other[kMaxFitBox], hidden[kMaxFitBox];
+  BlobRows(runs, root, bx0, by0, h, blob);
+  DilateRows(blob, h, in_box, near1);
+  DilateRows(near1, h, in_box, near);
   // The observed coverage (the centroid's weight, 0 off the bead's colour),
   // and the pixels of other beads: of another palette colour at the
   // detection threshold, or of this colour but apart from the blob.
@@ -729,14 +738,12 @@ bool BeadDetector::FitTouchingDisc(const cv::Mat& bgr, const void* runs_in, int 
   constexpr int kLanes = 8;
   alignas(32) float px[kMaxFitBox * kMaxFitBox + kLanes], py[kMaxFitBox * kMaxFitBox + kLanes];
   alignas(32) float po[kMaxFitBox * kMaxFitBox + kLanes], pw[kMaxFitBox * kMaxFitBox + kLanes];
+  DilateRows(other, h, in_box, hidden);
   int count = 0;
   for (int v = 0; v < h; ++v) {
     if (by0 + v < y0 - kFitMarginPx || by0 + v > y1 + kFitMarginPx) continue;
-    uint64_t hidden = other[v] | other[v] << 1 | other[v] >> 1;
-    if (v > 0) hidden |= other[v - 1] | other[v - 1] << 1 | other[v - 1] >> 1;
-    if (v + 1 < h) hidden |= other[v + 1] | other[v + 1] << 1 | other[v + 1] >> 1;
     for (int x = 0; x < w; ++x) {
-      if (bx0 + x < x0 - kFitMarginPx || bx0 + x > x1 + kFitMarginPx || ((hidden >> x) & 1)) continue;
+      if (bx0 + x < x0 - kFitMarginPx || bx0 + x > x1 + kFitMarginPx || ((hidden[v] >> x) & 1)) continue;
       px[count] = static_cast<float>(x), py[count] = static_cast<float>(v);
       po[count] = observed[v * kMaxFitBox + x], pw[count] = 1.0f;
       ++count;
