@@ -159,8 +159,7 @@ FrameLabels BeadTracker::Track(int64_t frame, const std::vector<std::vector<Bead
       const BeadState& s = state_[b];
       std::optional<Eigen::Vector2d> pixel;
       double gate = options_.gate_px;
-      if (s.last_px[c].allFinite() && s.previous_px[c].allFinite()) {
-        pixel = 2.0 * s.last_px[c] - s.previous_px[c];
+      if ((pixel = TrackedPixel(s, static_cast<size_t>(c)))) {
         tracked_px[c][b] = *pixel;
       } else if (predicted[b]) {
         pixel = camera.Project(predicted[b]->first);
@@ -282,6 +281,11 @@ FrameLabels BeadTracker::Track(int64_t frame, const std::vector<std::vector<Bead
   return out;
 }
 
+std::optional<Eigen::Vector2d> BeadTracker::TrackedPixel(const BeadState& s, size_t c) {
+  if (!s.last_px[c].allFinite() || !s.previous_px[c].allFinite()) return std::nullopt;
+  return Eigen::Vector2d(2.0 * s.last_px[c] - s.previous_px[c]);
+}
+
 std::vector<std::vector<cv::Rect>> BeadTracker::PredictRois(const RoiWindowOptions& options) const {
   std::vector<std::vector<cv::Rect>> rois(cameras_.size());
   if (!labelled_) return rois;
@@ -292,8 +296,7 @@ std::vector<std::vector<cv::Rect>> BeadTracker::PredictRois(const RoiWindowOptio
       // Where Track will look for the bead, and how sure that is.
       std::optional<Eigen::Vector2d> pixel;
       int half = 0;
-      if (s.last_px[c].allFinite() && s.previous_px[c].allFinite()) {
-        pixel = 2.0 * s.last_px[c] - s.previous_px[c];
+      if ((pixel = TrackedPixel(s, c))) {
         half = TrackedRoiHalfSize(s.usual_area_px[c], s.last_roundness[c], s.last_error_px[c], options_.gate_px,
                                   options);
       } else if (p) {

@@ -166,6 +166,9 @@ class BeadTracker {
   };
   // The prediction of one bead and its gate, or nullopt.
   std::optional<std::pair<Eigen::Vector3d, double>> Predict(int bead) const;
+  // A bead's 2-D constant-velocity prediction in camera c, where it was
+  // labelled there in the last two frames; else nullopt.
+  static std::optional<Eigen::Vector2d> TrackedPixel(const BeadState& s, size_t c);
   bool Initialise(int64_t frame, const std::vector<std::vector<BeadDetection>>& detections);
   void UpdateHead(const std::vector<std::optional<TriangulatedPoint>>& points);
 
