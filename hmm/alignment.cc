@@ -72,8 +72,6 @@ std::string MinimaText(const AlignmentOptions& options) {
                 " per segment");
 }
 
-// The Viterbi on the expanded lattice described in alignment.h. Occurrence
-// k may only be occupied at frames [ranges[k].first, ranges[k].second).
 // The segments of an alignment from its states (which tile the frames in
 // label order): one per label of the utterance, from its first state's
 // first frame to its last state's end.
@@ -97,6 +95,8 @@ std::vector<int> CheckedModels(const HmmEvaluator& evaluator, const TrainingUtte
   return models;
 }
 
+// The Viterbi on the expanded lattice described in alignment.h. Occurrence
+// k may only be occupied at frames [ranges[k].first, ranges[k].second).
 std::optional<Alignment> BestPath(const HmmEvaluator& evaluator, const TrainingUtterance& utterance,
                                   const std::vector<int>& models,
                                   const std::vector<std::pair<int64_t, int64_t>>& ranges,
