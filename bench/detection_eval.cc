@@ -126,6 +126,15 @@ void Match(const View& view, const std::vector<Eigen::Vector2d>& found, const st
   if (face_only) face_only->detections += static_cast<int64_t>(found.size());
 }
 
+// Match() on our detections, by centre and colour.
+void MatchDetections(const View& view, const std::vector<BeadDetection>& found, const std::vector<int>& bead_colour,
+                     Score* s, Score* face_only = nullptr, std::vector<int>* match_of_truth = nullptr) {
+  std::vector<Eigen::Vector2d> centres;
+  std::vector<int> colours;
+  for (const BeadDetection& d : found) centres.push_back(d.centre_px), colours.push_back(d.colour);
+  Match(view, centres, colours, bead_colour, s, face_only, match_of_truth);
+}
+
 // Share of each bead's image disc (radius fx r / z) that no nearer bead's
 // disc covers, on a 16 x 16 grid of the disc's bounding square; 1 for a bead
 // without a finite projection.
@@ -268,7 +277,7 @@ int main(int argc, char** argv) {
       }
       cameras.push_back(views);
     }
-    Score ours, ours_roi, blob_default, blob_tuned, ours_fit, ours_fit_cold, ours_fit_face;
+    Score ours, ours_roi, blob_default, blob_tuned, ours_fit;
     Score ours_face, ours_roi_face, blob_default_face, blob_tuned_face;  // under the renderer's fraction alone
     Score ours_cold, ours_roi_cold;                                      // timing only: frames cold in memory
     double window_px_per_frame = 0.0;                                    // ROI windows' area, before merging
@@ -302,21 +311,23 @@ int main(int argc, char** argv) {
       // Both modes see each frame as tracking does, just decoded (copied
       // into one reused buffer, so warm in the cache), and the clock covers
       // the detector alone. The same frames straight from the stored copies
-      // (cold: 700 MB of frames) are timed apart.
+      // (cold: 700 MB of frames) are timed apart when `cold` is given.
       const auto timed = [&](const cv::Mat& stored, Score* warm, Score* cold, const auto& detect) {
         stored.copyTo(work);
         std::vector<BeadDetection> found;
         warm->seconds += facework::SecondsOf([&] { found = detect(work); });
         warm->frames++;
-        cold->seconds += facework::SecondsOf([&] { found = detect(stored); });
-        cold->frames++;
+        if (cold != nullptr) {
+          cold->seconds += facework::SecondsOf([&] { found = detect(stored); });
+          cold->frames++;
+        }
         return found;
       };
       std::vector<std::vector<BeadDetection>> found(views.size()), roi_found(views.size()), fit_found(views.size());
       for (size_t f = 0; f < views.size(); ++f) {
         found[f] = timed(views[f].image, &ours, &ours_cold, [&](const cv::Mat& m) { return detector.Detect(m); });
         fit_found[f] =
-            timed(views[f].image, &ours_fit, &ours_fit_cold, [&](const cv::Mat& m) { return fitted.Detect(m); });
+            timed(views[f].image, &ours_fit, nullptr, [&](const cv::Mat& m) { return fitted.Detect(m); });
       }
       // ROI mode as tracking uses it (BeadTracker::PredictRois), chained on
       // its own detections from frame 0's full frame, each linked to the
@@ -425,15 +436,9 @@ int main(int argc, char** argv) {
       }
       window_px_per_frame += static_cast<double>(window_px) / std::max<int64_t>(1, roi_frames);
       for (size_t f = 0; f < views.size(); ++f) {
-        std::vector<Eigen::Vector2d> p, q;
-        std::vector<int> k, l;
-        for (const BeadDetection& d : found[f]) p.push_back(d.centre_px), k.push_back(d.colour);
         std::vector<int> match_of_truth;
-        Match(views[f], p, k, bead_colour, &ours, &ours_face, &match_of_truth);
-        std::vector<Eigen::Vector2d> pf;
-        std::vector<int> kf;
-        for (const BeadDetection& d : fit_found[f]) pf.push_back(d.centre_px), kf.push_back(d.colour);
-        Match(views[f], pf, kf, bead_colour, &ours_fit, &ours_fit_face);
+        MatchDetections(views[f], found[f], bead_colour, &ours, &ours_face, &match_of_truth);
+        MatchDetections(views[f], fit_found[f], bead_colour, &ours_fit);
         const std::vector<int> neighbours = Neighbourhood(views[f], bead_colour);
         for (size_t b = 0; b < match_of_truth.size(); ++b) {
           const int i = match_of_truth[b];
@@ -450,8 +455,7 @@ int main(int argc, char** argv) {
           }
         }
         if (f == 0 || is_refresh(f)) continue;
-        for (const BeadDetection& d : roi_found[f]) q.push_back(d.centre_px), l.push_back(d.colour);
-        Match(views[f], q, l, bead_colour, &ours_roi, &ours_roi_face);
+        MatchDetections(views[f], roi_found[f], bead_colour, &ours_roi, &ours_roi_face);
       }
     }
     window_px_per_frame /= static_cast<double>(cameras.size());
