@@ -28,6 +28,7 @@
 #include "core/random.h"
 #include "core/trajectory_io.h"
 #include "core/strings.h"
+#include "fitting/articulatory_model.h"
 #include "fitting/guided_pca.h"
 #include "segmentation/phone_classes.h"
 #include "segmentation/tier_io.h"
@@ -207,9 +208,10 @@ int main(int argc, char** argv) {
     const Eigen::MatrixXd rebuilt_pca = (pca_scores * pcs.transpose()).rowwise() + mean;
     // How far the generator is from linear: the clean test beads against a
     // linear model in the true parameters fitted on the training frames.
-    const Eigen::MatrixXd train_p = with_ones(train.params), test_p = with_ones(test.params);
-    const Eigen::LDLT<Eigen::MatrixXd> in_truth((train_p.transpose() * train_p).selfadjointView<Eigen::Lower>());
-    const Eigen::MatrixXd linear = test_p * in_truth.solve(train_p.transpose() * train.clean);
+    std::vector<std::string> bead_ids;
+    for (const BeadSpec& b : beads) bead_ids.push_back(b.id);
+    const ArticulatoryModel in_truth = RegressArticulatoryModel(train.params, true_names, train.clean, bead_ids);
+    const Eigen::MatrixXd linear = (test.params * in_truth.pca.loadings).rowwise() + in_truth.pca.mean.transpose();
     double sum = 0.0, sum_pca = 0.0, sum_linear = 0.0;
     int64_t count = 0;
     for (size_t m = 0; m < beads.size(); ++m) {
