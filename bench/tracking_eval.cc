@@ -321,23 +321,23 @@ int main(int argc, char** argv) {
       dlt.min_confidence = 0.0;
       dlt.refine_iterations = 0;
       dlt.inlier_threshold_px = 1e9;  // every view, no selection
-      MarkerSet points, unweighed, linear, opencv;
+      MarkerSet points, every_view_points, linear, opencv;
       const double tri_s =
           SecondsOf([&] { points = TriangulateTracks(session, calibration, tracks.tracks, ours, options.threads); });
-      unweighed = TriangulateTracks(session, calibration, tracks.tracks, every_view, options.threads);
+      every_view_points = TriangulateTracks(session, calibration, tracks.tracks, every_view, options.threads);
       linear = TriangulateTracks(session, calibration, tracks.tracks, dlt, options.threads);
       const double cv_s = SecondsOf([&] { opencv = TriangulateWithOpenCv(session, cameras, tracks.tracks); });
       std::printf("3-D error [mm] vs ground truth   %*s median      p95      max  coverage  frames/s\n", 10, "");
       PrintPoints("ours (DLT + Gauss-Newton + view selection)", ScorePoints(points, world, truth, gt_from_est), tri_s,
                   frames);
-      PrintPoints("ours, low-confidence views kept", ScorePoints(unweighed, world, truth, gt_from_est), 0, frames);
+      PrintPoints("ours, low-confidence views kept", ScorePoints(every_view_points, world, truth, gt_from_est), 0, frames);
       PrintPoints("DLT alone, every view", ScorePoints(linear, world, truth, gt_from_est), 0, frames);
       PrintPoints("OpenCV triangulatePoints, first two views", ScorePoints(opencv, world, truth, gt_from_est), cv_s,
                   frames);
       PrintPoints("ours, world frame fitted to the truth",
                   ScorePoints(points, world, truth, AlignPoints(points, world)), 0, frames);
       PrintPoints("ours, low-confidence views kept, world fitted",
-                  ScorePoints(unweighed, world, truth, AlignPoints(unweighed, world)), 0, frames);
+                  ScorePoints(every_view_points, world, truth, AlignPoints(every_view_points, world)), 0, frames);
       std::printf("  (coverage: triangulated over bead-frames >= 50 %% visible in >= 2 cameras)\n");
       for (const int length : {3, 10}) EvaluateFilling(session, points, world, gt_from_est, length);
       std::printf("throughput: track %.1f frames/s (x %zu cameras), track + triangulate %.1f frames/s\n",
