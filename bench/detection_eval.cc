@@ -271,7 +271,8 @@ int main(int argc, char** argv) {
           in_world.emplace_back(bead_world.value(f, 3 * b), bead_world.value(f, 3 * b + 1),
                                 bead_world.value(f, 3 * b + 2));
         }
-        const std::vector<float> uncovered = UncoveredShare(calibrated->camera, in_world, v.truth, bead_radius_m, &v.radius_px);
+        const std::vector<float> uncovered =
+            UncoveredShare(calibrated->camera, in_world, v.truth, bead_radius_m, &v.radius_px);
         for (size_t b = 0; b < session.beads.size(); ++b) v.visible.push_back(v.face_visible[b] * uncovered[b]);
         views.push_back(v);
       }
@@ -556,9 +557,10 @@ int main(int argc, char** argv) {
     }
     std::printf("  ours, full frame, by confidence: ");
     for (int band = 0; band < kBands; ++band) {
-      std::printf("[%.2f, %.2f) %lld matches, %.1f %% > 0.5 px%s", band_edges[band], std::min(1.0, band_edges[band + 1]),
-                  static_cast<long long>(band_matches[band]),
-                  band_matches[band] ? 100.0 * band_far[band] / band_matches[band] : 0.0, band + 1 < kBands ? "; " : "\n");
+      std::printf("[%.2f, %.2f) %lld matches, %.1f %% > 0.5 px%s", band_edges[band],
+                  std::min(1.0, band_edges[band + 1]), static_cast<long long>(band_matches[band]),
+                  band_matches[band] ? 100.0 * band_far[band] / band_matches[band] : 0.0,
+                  band + 1 < kBands ? "; " : "\n");
     }
   } catch (const Error& e) {
     std::fprintf(stderr, "bench_detection_eval: %s\n", e.what());

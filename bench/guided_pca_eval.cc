@@ -178,7 +178,8 @@ int main(int argc, char** argv) {
       truth_of_step.push_back(it == true_names.end() ? -1 : static_cast<int>(it - true_names.begin()));
     }
     for (int k = 0; k < 6; ++k) {
-      const int truth = static_cast<int>(std::find(true_names.begin(), true_names.end(), names[k]) - true_names.begin());
+      const int truth =
+          static_cast<int>(std::find(true_names.begin(), true_names.end(), names[k]) - true_names.begin());
       double best = 0.0;
       for (Eigen::Index j = 0; j < pca_scores.cols(); ++j) {
         best = std::max(best, std::abs(Correlation(pca_scores.col(j), test.params.col(truth))));
@@ -194,7 +195,9 @@ int main(int argc, char** argv) {
       }
       if (!earlier_truth.empty()) {
         Eigen::MatrixXd earlier(test.params.rows(), static_cast<Eigen::Index>(earlier_truth.size()));
-        for (size_t j = 0; j < earlier_truth.size(); ++j) earlier.col(static_cast<Eigen::Index>(j)) = test.params.col(earlier_truth[j]);
+        for (size_t j = 0; j < earlier_truth.size(); ++j) {
+          earlier.col(static_cast<Eigen::Index>(j)) = test.params.col(earlier_truth[j]);
+        }
         earlier.rowwise() -= earlier.colwise().mean();
         decorrelated -= earlier * earlier.colPivHouseholderQr().solve(decorrelated);
       }

@@ -136,7 +136,8 @@ void PrintRmseRow(const char* name, const Errors& e, const std::vector<std::stri
     total += e.sum_squares[c];
     std::printf(" %11.4f", rmse);
   }
-  std::printf(" %11.4f  (%lld frames", std::sqrt(total / static_cast<double>(e.frames * static_cast<int64_t>(channels.size()))),
+  std::printf(" %11.4f  (%lld frames",
+              std::sqrt(total / static_cast<double>(e.frames * static_cast<int64_t>(channels.size()))),
               static_cast<long long>(e.frames));
   if (e.skipped > 0) std::printf(", %d utterances skipped: %s", e.skipped, e.first_skip.c_str());
   std::printf(")\n");
@@ -203,7 +204,9 @@ void AlignmentOffsets(const char* set_name, const std::vector<CorpusUtterance>& 
   std::printf("\nunconstrained alignment%s, %s: %zu utterances in %.2f s (%zu skipped), min 1 frame/state, 2/segment\n",
               mode == AlignmentMode::kFreeWithDurations ? " with state durations (HSMM)" : "", set_name,
               utterances.size(), seconds, batch.warnings.size());
-  std::printf("offsets [ms] of aligned boundaries; 'true lag' = gestural - acoustic of the generator; r = corr(aligned - acoustic, true lag)\n");
+  std::printf(
+      "offsets [ms] of aligned boundaries; 'true lag' = gestural - acoustic of the generator; r = corr(aligned - "
+      "acoustic, true lag)\n");
   std::printf("%-22s %6s %9s %9s %9s %9s %9s %9s %7s\n", "boundaries", "n", "vs ac", "|vs ac|", "vs gest", "|vs gest|",
               "true lag", "|lag|", "r");
   PrintOffsetRow("all internal", all);
@@ -230,10 +233,10 @@ int Run(int argc, char** argv) {
     options.window_frames = 0;  // embedded, pinned to the acoustic labels
     s[2] = ReestimateEmbedded(train, options, &ci);
   });
-  std::printf("CI models on acoustic boundaries: %zu models; LL/frame init %.4f, segmental %.4f, embedded (W=0) %.4f; %.2f s\n",
-              ci.models.size(), s[0].iterations.back().log_likelihood_per_frame,
-              s[1].iterations.back().log_likelihood_per_frame, s[2].iterations.back().log_likelihood_per_frame,
-              train_s);
+  std::printf(
+      "CI models on acoustic boundaries: %zu models; LL/frame init %.4f, segmental %.4f, embedded (W=0) %.4f; %.2f s\n",
+      ci.models.size(), s[0].iterations.back().log_likelihood_per_frame,
+      s[1].iterations.back().log_likelihood_per_frame, s[2].iterations.back().log_likelihood_per_frame, train_s);
 
   std::printf("\nRMSE [parameter units] of synthesis from the acoustic durations (MLPG, HTK edge convention)\n");
   std::printf("%-34s", "set, state durations");
@@ -264,4 +267,6 @@ int Run(int argc, char** argv) {
 }  // namespace
 }  // namespace facework
 
-int main(int argc, char** argv) { return facework::RunBenchMain("bench_hmm_synthesis_eval", facework::Run, argc, argv); }
+int main(int argc, char** argv) {
+  return facework::RunBenchMain("bench_hmm_synthesis_eval", facework::Run, argc, argv);
+}

@@ -330,7 +330,8 @@ int main(int argc, char** argv) {
       std::printf("3-D error [mm] vs ground truth   %*s median      p95      max  coverage  frames/s\n", 10, "");
       PrintPoints("ours (DLT + Gauss-Newton + view selection)", ScorePoints(points, world, truth, gt_from_est), tri_s,
                   frames);
-      PrintPoints("ours, low-confidence views kept", ScorePoints(every_view_points, world, truth, gt_from_est), 0, frames);
+      PrintPoints("ours, low-confidence views kept", ScorePoints(every_view_points, world, truth, gt_from_est), 0,
+                  frames);
       PrintPoints("DLT alone, every view", ScorePoints(linear, world, truth, gt_from_est), 0, frames);
       PrintPoints("OpenCV triangulatePoints, first two views", ScorePoints(opencv, world, truth, gt_from_est), cv_s,
                   frames);

@@ -201,7 +201,8 @@ std::optional<Alignment> BestPath(const HmmEvaluator& evaluator, const TrainingU
   int best_node = -1;
   for (int j = 0; j < model_of[static_cast<size_t>(last)]->num_states(); ++j) {
     const int n = node(last, j, ms - 1, mg - 1);
-    const double score = previous[static_cast<size_t>(n)] + arcs[static_cast<size_t>(last)].exit[static_cast<size_t>(j)];
+    const double score =
+        previous[static_cast<size_t>(n)] + arcs[static_cast<size_t>(last)].exit[static_cast<size_t>(j)];
     if (score > best) {
       best = score;
       best_node = n;
@@ -248,7 +249,9 @@ std::optional<Alignment> BestPath(const HmmEvaluator& evaluator, const TrainingU
 }  // namespace
 
 void AlignmentOptions::Check() const {
-  if (min_state_frames < 1) throw Error(StrCat("alignment options: min_state_frames must be >= 1, got ", min_state_frames));
+  if (min_state_frames < 1) {
+    throw Error(StrCat("alignment options: min_state_frames must be >= 1, got ", min_state_frames));
+  }
   if (min_segment_frames < 1) {
     throw Error(StrCat("alignment options: min_segment_frames must be >= 1, got ", min_segment_frames));
   }
@@ -369,11 +372,13 @@ std::optional<Alignment> BestDurationPath(const HmmEvaluator& evaluator, const T
     latest[s] = num_frames - (total - before);
   }
   // delta[s][t]: best log-probability of states 0..s tiling [0, t).
-  std::vector<std::vector<double>> delta(num_states, std::vector<double>(static_cast<size_t>(num_frames) + 1, kLogZero));
+  std::vector<std::vector<double>> delta(num_states,
+                                         std::vector<double>(static_cast<size_t>(num_frames) + 1, kLogZero));
   std::vector<std::vector<int32_t>> length(num_states, std::vector<int32_t>(static_cast<size_t>(num_frames) + 1, 0));
   for (size_t s = 0; s < num_states; ++s) {
     const DurationState& d = states[s];
-    const int64_t max_d = capped ? static_cast<int64_t>(std::ceil(d.mean + 8 * std::sqrt(d.variance))) + 10 : num_frames;
+    const int64_t max_d =
+        capped ? static_cast<int64_t>(std::ceil(d.mean + 8 * std::sqrt(d.variance))) + 10 : num_frames;
     const double log_norm = -0.5 * std::log(2 * M_PI * d.variance);
     for (int64_t t = earliest[s]; t <= latest[s]; ++t) {
       double best = kLogZero;
