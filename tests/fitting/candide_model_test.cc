@@ -192,7 +192,7 @@ TEST(CandideModel, FindUnitByIdentifier) {
   EXPECT_EQ(model.FindAnimationUnit("AUV11"), model.FindAnimationUnit("AUV11 Jaw drop (AU26/27)"));
   EXPECT_EQ(model.FindAnimationUnit("AUV11"), 1);  // second in the file
   EXPECT_FALSE(model.FindAnimationUnit("AUV1"));   // not a prefix match on "AUV11"
-  EXPECT_FALSE(model.FindAnimationUnit("FAP43"));  // listed as not implemented
+  EXPECT_FALSE(model.FindAnimationUnit("FAP43"));  // under the file's "FAPs not implemented": no unit
   EXPECT_FALSE(model.FindShapeUnit("AUV11"));
   EXPECT_EQ(model.animation_units[*model.FindAnimationUnit("FAP 3")].name, "FAP 3 open_jaw");
 }
