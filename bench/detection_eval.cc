@@ -85,6 +85,50 @@ std::vector<int> Neighbourhood(const View& view, const std::vector<int>& bead_co
   return kind;
 }
 
+// Centroid errors of one detector's matches to beads visible >= 50 %, by
+// what hides or touches the bead in the image, in classes that do not
+// overlap (the first that applies): part hidden by the face, part hidden by
+// nearer beads, wholly visible but touching a bead of its colour, of another
+// colour, or nothing. Shows where the errors beyond the p95 target come from.
+struct ErrorClasses {
+  static constexpr int kCount = 5;
+  static constexpr double kFarPx = 0.5;
+  std::vector<double> errors[kCount];
+
+  static int ClassOf(const View& view, const std::vector<int>& neighbours, size_t b) {
+    if (view.face_visible[b] < 0.99f) return 0;
+    if (view.visible[b] < 0.99f) return 1;
+    return neighbours[b] == 2 ? 2 : (neighbours[b] == 1 ? 3 : 4);
+  }
+  void Add(const View& view, const std::vector<int>& neighbours, const std::vector<BeadDetection>& found,
+           const std::vector<int>& match_of_truth) {
+    for (size_t b = 0; b < match_of_truth.size(); ++b) {
+      const int i = match_of_truth[b];
+      if (i < 0 || view.visible[b] < 0.5f) continue;
+      errors[ClassOf(view, neighbours, b)].push_back((found[i].centre_px - view.truth[b]).norm());
+    }
+  }
+  void Print(const char* name) const {
+    static const char* const kNames[kCount] = {"part hidden by the face", "part hidden by nearer beads",
+                                               "touching its colour", "touching other colours", "alone"};
+    size_t total = 0, far_total = 0;
+    size_t far[kCount];
+    for (int k = 0; k < kCount; ++k) {
+      far[k] = std::count_if(errors[k].begin(), errors[k].end(), [](double e) { return e > kFarPx; });
+      total += errors[k].size(), far_total += far[k];
+    }
+    std::printf("  %s: %.2f %% of matches > %.1f px; by class (share of matches, p95, share > %.1f px, share of all "
+                "> %.1f px):\n",
+                name, total ? 100.0 * far_total / total : 0.0, kFarPx, kFarPx, kFarPx);
+    for (int k = 0; k < kCount; ++k) {
+      std::printf("    %-28s %6.2f %%  p95 %.3f px  %5.1f %% > %.1f px  %5.1f %% of them\n", kNames[k],
+                  total ? 100.0 * errors[k].size() / total : 0.0, facework::Quantile(errors[k], 0.95),
+                  errors[k].empty() ? 0.0 : 100.0 * far[k] / errors[k].size(), kFarPx,
+                  far_total ? 100.0 * far[k] / far_total : 0.0);
+    }
+  }
+};
+
 // Greedy nearest matching within 2.5 px (colour is not required for the
 // baseline, which has none; ours must also get the colour right), tallied
 // into `s` under the visibility that counts nearer beads and, if not null,
@@ -284,6 +328,7 @@ int main(int argc, char** argv) {
     double window_px_per_frame = 0.0;                                    // ROI windows' area, before merging
     Score ours_whole, ours_hidden;  // ours, full frame, beads wholly / partly visible
     Score ours_by_neighbours[3];    // ... whose disc overlaps none, another colour's, its colour's
+    ErrorClasses classes_fast, classes_fit;  // both detectors' errors by what hides or touches a bead
     // Confidence of ours (full frame) against the error: matches and those
     // off by more than 0.5 px, per confidence band.
     constexpr int kBands = 4;
@@ -439,8 +484,11 @@ int main(int argc, char** argv) {
       for (size_t f = 0; f < views.size(); ++f) {
         std::vector<int> match_of_truth;
         MatchDetections(views[f], found[f], bead_colour, &ours, &ours_face, &match_of_truth);
-        MatchDetections(views[f], fit_found[f], bead_colour, &ours_fit);
+        std::vector<int> fit_match_of_truth;
+        MatchDetections(views[f], fit_found[f], bead_colour, &ours_fit, nullptr, &fit_match_of_truth);
         const std::vector<int> neighbours = Neighbourhood(views[f], bead_colour);
+        classes_fast.Add(views[f], neighbours, found[f], match_of_truth);
+        classes_fit.Add(views[f], neighbours, fit_found[f], fit_match_of_truth);
         for (size_t b = 0; b < match_of_truth.size(); ++b) {
           const int i = match_of_truth[b];
           if (i < 0 || views[f].visible[b] < 0.5f) continue;
@@ -555,6 +603,8 @@ int main(int argc, char** argv) {
                   n.Quantile(0.5), n.Quantile(0.95), n.errors.empty() ? 0.0 : 100.0 * far / n.errors.size(),
                   k < 2 ? "; " : "\n");
     }
+    classes_fast.Print("ours, full frame");
+    classes_fit.Print("ours + disc fit, full frame");
     std::printf("  ours, full frame, by confidence: ");
     for (int band = 0; band < kBands; ++band) {
       std::printf("[%.2f, %.2f) %lld matches, %.1f %% > 0.5 px%s", band_edges[band],
