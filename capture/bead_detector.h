@@ -88,8 +88,9 @@ struct BeadDetectorOptions {
   // sum (clamp(r - |p - c| + 1/2, 0, 1) - coverage(p))^2 from the centroid,
   // with a weak prior on r from the blob's spread along its major axis (a
   // disc cut up to its centre keeps the variance r^2 / 4 along the cut).
-  // It costs a quarter to a third of the detector's time (half in ROI mode),
-  // so it is off here; tracking turns it on (TrackingDetectorOptions()).
+  // It adds about 15 % to the detector's full-frame time (bringing it to the
+  // edge of 2000 frames/s on one core), so it is off here; tracking, which
+  // waits on decoding anyway, turns it on (TrackingDetectorOptions()).
   bool fit_touching = false;
   void Check() const;
 };
