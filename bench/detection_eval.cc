@@ -28,6 +28,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <opencv2/features2d.hpp>
 #include <string>
 
@@ -94,18 +95,24 @@ struct ErrorClasses {
   static constexpr int kCount = 5;
   static constexpr double kFarPx = 0.5;
   std::vector<double> errors[kCount];
+  // Per camera and bead, the error vectors of its "alone" matches: their
+  // mean over the frames is the part of the error that does not average out.
+  std::map<std::pair<size_t, size_t>, std::vector<Eigen::Vector2d>> alone_by_bead;
 
   static int ClassOf(const View& view, const std::vector<int>& neighbours, size_t b) {
     if (view.face_visible[b] < 0.99f) return 0;
     if (view.visible[b] < 0.99f) return 1;
     return neighbours[b] == 2 ? 2 : (neighbours[b] == 1 ? 3 : 4);
   }
-  void Add(const View& view, const std::vector<int>& neighbours, const std::vector<BeadDetection>& found,
-           const std::vector<int>& match_of_truth) {
+  void Add(size_t camera, const View& view, const std::vector<int>& neighbours,
+           const std::vector<BeadDetection>& found, const std::vector<int>& match_of_truth) {
     for (size_t b = 0; b < match_of_truth.size(); ++b) {
       const int i = match_of_truth[b];
       if (i < 0 || view.visible[b] < 0.5f) continue;
-      errors[ClassOf(view, neighbours, b)].push_back((found[i].centre_px - view.truth[b]).norm());
+      const Eigen::Vector2d error = found[i].centre_px - view.truth[b];
+      const int k = ClassOf(view, neighbours, b);
+      errors[k].push_back(error.norm());
+      if (k == kCount - 1) alone_by_bead[{camera, b}].push_back(error);
     }
   }
   void Print(const char* name) const {
@@ -125,6 +132,24 @@ struct ErrorClasses {
                   total ? 100.0 * errors[k].size() / total : 0.0, facework::Quantile(errors[k], 0.95),
                   errors[k].empty() ? 0.0 : 100.0 * far[k] / errors[k].size(), kFarPx,
                   far_total ? 100.0 * far[k] / far_total : 0.0);
+    }
+    // RMS of the alone errors, of each bead's mean error (over its frames in
+    // one camera, beads with >= 20 of them), and about those means.
+    double all2 = 0, mean2 = 0, about2 = 0;
+    size_t n = 0, beads = 0;
+    for (const auto& [key, list] : alone_by_bead) {
+      if (list.size() < 20) continue;
+      Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+      for (const Eigen::Vector2d& e : list) mean += e;
+      mean /= static_cast<double>(list.size());
+      for (const Eigen::Vector2d& e : list) all2 += e.squaredNorm(), about2 += (e - mean).squaredNorm();
+      mean2 += mean.squaredNorm() * static_cast<double>(list.size());
+      n += list.size(), ++beads;
+    }
+    if (n > 0) {
+      std::printf("    alone, %zu beads x cameras: error RMS %.3f px = each bead's mean error over its frames %.3f px "
+                  "(does not average out) + about that mean %.3f px\n",
+                  beads, std::sqrt(all2 / n), std::sqrt(mean2 / n), std::sqrt(about2 / n));
     }
   }
 };
@@ -487,8 +512,8 @@ int main(int argc, char** argv) {
         std::vector<int> fit_match_of_truth;
         MatchDetections(views[f], fit_found[f], bead_colour, &ours_fit, nullptr, &fit_match_of_truth);
         const std::vector<int> neighbours = Neighbourhood(views[f], bead_colour);
-        classes_fast.Add(views[f], neighbours, found[f], match_of_truth);
-        classes_fit.Add(views[f], neighbours, fit_found[f], fit_match_of_truth);
+        classes_fast.Add(c, views[f], neighbours, found[f], match_of_truth);
+        classes_fit.Add(c, views[f], neighbours, fit_found[f], fit_match_of_truth);
         for (size_t b = 0; b < match_of_truth.size(); ++b) {
           const int i = match_of_truth[b];
           if (i < 0 || views[f].visible[b] < 0.5f) continue;
