@@ -73,6 +73,29 @@ Errors Worst(const Calibration& est, const Calibration& gt, bool print, const ch
 
 const char* Verdict(double value, double target) { return value <= target ? "pass" : "FAIL"; }
 
+// The principal point's predicted standard deviations (the adjustment's
+// covariance) against its true error, per camera, and the RMS of error / sd
+// over cameras and both axes (about 1 when the deviations are honest).
+void PrintUncertainty(const Calibration& est, const Calibration& gt, const char* label) {
+  double z2 = 0;
+  int n = 0;
+  std::printf("  %-9s principal point: error / predicted sd per camera:", label);
+  for (const CameraCalibration& c : est.cameras) {
+    if (!c.intrinsics_sd) continue;
+    const CameraIntrinsics& e = c.camera.intrinsics;
+    const CameraIntrinsics& g = gt.Find(c.camera.id)->camera.intrinsics;
+    const double sx = (*c.intrinsics_sd)[CameraIntrinsics::kCx], sy = (*c.intrinsics_sd)[CameraIntrinsics::kCy];
+    const double zx = (e.cx() - g.cx()) / sx, zy = (e.cy() - g.cy()) / sy;
+    std::printf("  %s cx %+.2f/%.2f cy %+.2f/%.2f px", c.camera.id.c_str(), e.cx() - g.cx(), sx, e.cy() - g.cy(), sy);
+    z2 += zx * zx + zy * zy, n += 2;
+  }
+  if (n > 0) {
+    std::printf("; RMS of error/sd %.2f\n", std::sqrt(z2 / n));
+  } else {
+    std::printf(" no covariance\n");
+  }
+}
+
 // The board's true pose at a view (ground_truth/board_poses.json).
 Rigid3d TrueWorldFromBoard(const nlohmann::json& poses, int view_index) {
   const auto& r = poses["poses"][view_index]["world_from_board"]["rotation_wxyz"];
@@ -212,6 +235,8 @@ void Synthetic(const fs::path& session_dir, const RigCalibrationOptions& options
   row("camera centre error [mm]", base.centre_mm, ours.centre_mm, ideal.centre_mm, 1.0);
   std::printf("  (BA, oracle: the same views with the true corners plus %.3f px noise per axis, RMS %.3f px)\n",
               oracle_noise_px, oracle.rms_px);
+  PrintUncertainty(result.calibration, gt, "ours(BA)");
+  PrintUncertainty(oracle.calibration, gt, "oracle");
 }
 
 void Stereo(const fs::path& dir) {

@@ -49,6 +49,16 @@ void WriteCalibration(const Calibration& calibration, const std::filesystem::pat
       e["views"] = nlohmann::json::array();
       for (const ViewResidual& v : c.views) e["views"].push_back({{"view", v.view}, {"rms_px", v.rms_px}});
     }
+    if (c.intrinsics_sd) {
+      const auto& sd = *c.intrinsics_sd;
+      e["intrinsics_sd"] = {{"fx", sd[CameraIntrinsics::kFx]},
+                            {"fy", sd[CameraIntrinsics::kFy]},
+                            {"cx", sd[CameraIntrinsics::kCx]},
+                            {"cy", sd[CameraIntrinsics::kCy]},
+                            {"distortion",
+                             {sd[CameraIntrinsics::kK1], sd[CameraIntrinsics::kK2], sd[CameraIntrinsics::kP1],
+                              sd[CameraIntrinsics::kP2], sd[CameraIntrinsics::kK3]}}};
+    }
     j["cameras"].push_back(e);
   }
   WriteFileAtomically(path, j.dump(2) + "\n");
@@ -71,7 +81,7 @@ Calibration ReadCalibration(const std::filesystem::path& path) {
   for (size_t i = 0; i < cameras.ArraySize(); ++i) {
     const JsonValue c = cameras.Element(i);
     c.ExpectOnlyKeys({"id", "width", "height", "fx", "fy", "cx", "cy", "distortion",
-                      "world_from_camera", "rms_px", "views"});
+                      "world_from_camera", "rms_px", "views", "intrinsics_sd"});
     CameraCalibration cc;
     Camera& cam = cc.camera;
     cam.id = c.Member("id").Identifier();
@@ -107,6 +117,18 @@ Calibration ReadCalibration(const std::filesystem::path& path) {
         e.ExpectOnlyKeys({"view", "rms_px"});
         cc.views.push_back({e.Member("view").String(), e.Member("rms_px").NumberInRange(0, 1e6)});
       }
+    }
+    if (const auto sd = c.FindMember("intrinsics_sd")) {
+      sd->ExpectOnlyKeys({"fx", "fy", "cx", "cy", "distortion"});
+      std::array<double, CameraIntrinsics::kNumParams> v{};
+      v[CameraIntrinsics::kFx] = sd->Member("fx").NumberInRange(0, 1e6);
+      v[CameraIntrinsics::kFy] = sd->Member("fy").NumberInRange(0, 1e6);
+      v[CameraIntrinsics::kCx] = sd->Member("cx").NumberInRange(0, 1e6);
+      v[CameraIntrinsics::kCy] = sd->Member("cy").NumberInRange(0, 1e6);
+      const JsonValue dd = sd->Member("distortion");
+      if (dd.ArraySize() != 5) dd.Fail(StrCat("expected 5 deviations [k1, k2, p1, p2, k3], ", dd.Got()));
+      for (size_t k = 0; k < 5; ++k) v[CameraIntrinsics::kK1 + k] = dd.Element(k).NumberInRange(0, 1e6);
+      cc.intrinsics_sd = v;
     }
     calibration.cameras.push_back(cc);
   }

@@ -1,6 +1,7 @@
 #ifndef FACEWORK_CAPTURE_CALIBRATION_IO_H_
 #define FACEWORK_CAPTURE_CALIBRATION_IO_H_
 
+#include <array>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -21,6 +22,11 @@ struct CameraCalibration {
   Camera camera;
   std::optional<double> rms_px;     // over all views; absent for ground truth
   std::vector<ViewResidual> views;  // per view, if known
+  // One standard deviation of each intrinsic parameter (CameraIntrinsics
+  // order), from the bundle adjustment's covariance; absent when unknown.
+  // It assumes independent corner errors, so it is a lower bound when a
+  // view's corners err together (docs/RESULTS.md, calibration).
+  std::optional<std::array<double, CameraIntrinsics::kNumParams>> intrinsics_sd;
 };
 
 struct Calibration {
@@ -35,7 +41,8 @@ struct Calibration {
 //                 "distortion": [k1, k2, p1, p2, k3],
 //                 "world_from_camera": {"rotation_wxyz": [w, x, y, z],
 //                                       "translation_m": [x, y, z]},
-//                 "rms_px": r, "views": [{"view", "rms_px"}]}]}
+//                 "rms_px": r, "views": [{"view", "rms_px"}],
+//                 "intrinsics_sd": {"fx", "fy", "cx", "cy", "distortion": [5]}}]}
 // The distortion order is OpenCV's, so the values paste into cv::Mat
 // distCoeffs. Written atomically; read with the session loader's checks.
 void WriteCalibration(const Calibration& calibration, const std::filesystem::path& path);

@@ -91,7 +91,7 @@ OpenCvStereoResult StereoCalibrateWithOpenCv(const BoardSpec& board, const std::
       cv::cv2eigen(translation, t);
       camera.world_from_camera = Rigid3d(Eigen::Quaterniond(r), t).Inverse();  // R, T map left to right
     }
-    result.calibration.cameras.push_back({camera, result.rms_px, {}});
+    result.calibration.cameras.push_back({camera, result.rms_px, {}, std::nullopt});
   }
   return result;
 }

@@ -1,7 +1,9 @@
 #include "capture/rig_calibration.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <map>
 #include <memory>
@@ -196,7 +198,7 @@ RigCalibrationResult CalibrateRig(const BoardSpec& board, const std::vector<Came
     cam.height = cameras[c].height;
     cam.intrinsics = state[c].intrinsics;
     cam.world_from_camera = state[c].camera_from_world->Inverse();
-    result.initial.cameras.push_back({cam, std::nullopt, {}});
+    result.initial.cameras.push_back({cam, std::nullopt, {}, std::nullopt});
   }
   // Board poses: from the first camera (reference first) that saw each view.
   std::vector<std::optional<Rigid3d>> world_from_board(num_views);
@@ -261,7 +263,8 @@ RigCalibrationResult CalibrateRig(const BoardSpec& board, const std::vector<Came
     if (world_from_board[v]) board_poses[v] = PoseBlock(*world_from_board[v]);
   }
   std::vector<bool> inlier(residuals.size(), true);
-  auto solve = [&](bool robust) {
+  // `after` runs on the solved problem before it goes (the covariance).
+  auto solve = [&](bool robust, const std::function<void(ceres::Problem&)>& after) {
     ceres::Problem problem;
     for (size_t i = 0; i < residuals.size(); ++i) {
       if (!inlier[i]) continue;
@@ -300,6 +303,7 @@ RigCalibrationResult CalibrateRig(const BoardSpec& board, const std::vector<Came
     if (!summary.IsSolutionUsable()) {
       throw Error(StrCat("calibration: the bundle adjustment failed: ", summary.message));
     }
+    if (after) after(problem);
   };
   // The residual's norm, whitened (as the adjustment sees it) or in px.
   auto residual_norm = [&](size_t i, bool whitened = true) {
@@ -314,7 +318,7 @@ RigCalibrationResult CalibrateRig(const BoardSpec& board, const std::vector<Came
     return std::hypot(e[0], e[1]);
   };
   job.Begin("bundle adjustment", 2);
-  solve(true);
+  solve(true, nullptr);
   job.Advance();
   // The scale of the inliers: 1.4826 x the median residual norm (a robust
   // sd), so that a few gross errors cannot raise the threshold.
@@ -393,7 +397,42 @@ RigCalibrationResult CalibrateRig(const BoardSpec& board, const std::vector<Came
     }
     result.num_dropped_views = static_cast<int>(dropped.size());
   }
-  solve(false);
+  // The intrinsics' standard deviations: Ceres's covariance of the final
+  // (least-squares) adjustment, J^T J inverted, scaled by the residual
+  // variance per degree of freedom (the whitened residuals' unit is the
+  // median corner's precision, so this is that precision as measured).
+  std::vector<std::optional<std::array<double, CameraIntrinsics::kNumParams>>> intrinsics_sd(num_cameras);
+  solve(false, [&](ceres::Problem& problem) {
+    double cost = 0.0;
+    problem.Evaluate(ceres::Problem::EvaluateOptions(), &cost, nullptr, nullptr, nullptr);
+    std::vector<double*> blocks;
+    problem.GetParameterBlocks(&blocks);
+    int free_parameters = 0;
+    for (double* b : blocks) {
+      if (!problem.IsParameterBlockConstant(b)) free_parameters += problem.ParameterBlockTangentSize(b);
+    }
+    const int dof = problem.NumResiduals() - free_parameters;
+    if (dof <= 0) return;
+    const double variance = 2.0 * cost / dof;
+    ceres::Covariance::Options covariance_options;
+    covariance_options.num_threads = 1;
+    ceres::Covariance covariance(covariance_options);
+    std::vector<std::pair<const double*, const double*>> wanted;
+    for (int c = 0; c < num_cameras; ++c) {
+      if (problem.HasParameterBlock(intrinsics[c].data())) wanted.emplace_back(intrinsics[c].data(), intrinsics[c].data());
+    }
+    // A rank-deficient adjustment (too few views for a camera) has no
+    // covariance: the deviations are then left out, not made up.
+    if (!covariance.Compute(wanted, &problem)) return;
+    for (int c = 0; c < num_cameras; ++c) {
+      if (!problem.HasParameterBlock(intrinsics[c].data())) continue;
+      Eigen::Matrix<double, CameraIntrinsics::kNumParams, CameraIntrinsics::kNumParams, Eigen::RowMajor> block;
+      if (!covariance.GetCovarianceBlock(intrinsics[c].data(), intrinsics[c].data(), block.data())) continue;
+      std::array<double, CameraIntrinsics::kNumParams> sd{};
+      for (int k = 0; k < CameraIntrinsics::kNumParams; ++k) sd[k] = std::sqrt(std::max(0.0, variance * block(k, k)));
+      intrinsics_sd[c] = sd;
+    }
+  });
   job.Advance();
   // 4. Quality figures.
   std::vector<double> camera_sum(num_cameras, 0.0);
@@ -416,7 +455,7 @@ RigCalibrationResult CalibrateRig(const BoardSpec& board, const std::vector<Came
     Camera cam = result.initial.cameras[c].camera;
     cam.intrinsics.params = intrinsics[c];
     cam.world_from_camera = camera_poses[c].ToRigid().Inverse();
-    CameraCalibration cc{cam, std::sqrt(camera_sum[c] / std::max(1, camera_count[c])), {}};
+    CameraCalibration cc{cam, std::sqrt(camera_sum[c] / std::max(1, camera_count[c])), {}, intrinsics_sd[c]};
     for (const auto& [key, sums] : view_sums) {
       if (key.first != c) continue;
       cc.views.push_back({state[c].views.at(key.second)->view, std::sqrt(sums.first / sums.second)});

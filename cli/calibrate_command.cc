@@ -1,4 +1,5 @@
 // facework calibrate: the rig's intrinsics and extrinsics from the board footage.
+#include <algorithm>
 #include <filesystem>
 #include <memory>
 
@@ -13,6 +14,14 @@ std::filesystem::path OutputDir(const CommonOptions& options, const Session& ses
   return options.out.empty() ? session.DerivedDir() : std::filesystem::path(options.out);
 }
 
+namespace {
+
+// A principal point less certain than this [px, 1 sd] is worth a warning:
+// on the virtual speaker's 60 views it is 0.3-0.7 px (docs/RESULTS.md).
+constexpr double kUncertainPrincipalPx = 1.0;
+
+}  // namespace
+
 void RunCalibrate(const CommonOptions& options) {
   const Session session = LoadSession(options.session);
   RigCalibrationOptions calibration;
@@ -25,13 +34,26 @@ void RunCalibrate(const CommonOptions& options) {
   Say(options, StrCat("calibrate: ", result.calibration.cameras.size(), " cameras, ", result.num_corners,
                       " corners (", result.num_outliers, " outliers dropped; views dropped whole: ",
                       result.num_dropped_views, " off together, ", result.num_oblique_views,
-                      " too oblique), RMS ", result.rms_px,
+                      " too oblique), RMS ", Fixed(result.rms_px, 4),
                       " px; world = camera ", result.reference_camera, " -> ", path.string()));
   for (const CameraCalibration& c : result.calibration.cameras) {
-    Say(options, StrCat("  ", c.camera.id, ": RMS ", *c.rms_px, " px over ", c.views.size(), " views, f = ",
-                        c.camera.intrinsics.fx(), " x ", c.camera.intrinsics.fy(), " px"));
+    const CameraIntrinsics& k = c.camera.intrinsics;
+    // Value and, when the adjustment gave one, its standard deviation.
+    const auto with_sd = [&](int index) {
+      return c.intrinsics_sd ? StrCat(Fixed(k.params[index], 2), " +- ", Fixed((*c.intrinsics_sd)[index], 2))
+                             : Fixed(k.params[index], 2);
+    };
+    Say(options, StrCat("  ", c.camera.id, ": RMS ", Fixed(*c.rms_px, 4), " px over ", c.views.size(), " views, f = ",
+                        with_sd(CameraIntrinsics::kFx), " x ", with_sd(CameraIntrinsics::kFy),
+                        " px, principal point ", with_sd(CameraIntrinsics::kCx), ", ", with_sd(CameraIntrinsics::kCy),
+                        " px"));
+    if (c.intrinsics_sd && std::max((*c.intrinsics_sd)[CameraIntrinsics::kCx],
+                                    (*c.intrinsics_sd)[CameraIntrinsics::kCy]) > kUncertainPrincipalPx) {
+      Say(options, StrCat("  warning: camera ", c.camera.id, ": principal point uncertain by more than ",
+                          kUncertainPrincipalPx, " px (1 sd); add board views that fill the image's corners"));
+    }
     if (options.verbose) {
-      for (const ViewResidual& v : c.views) Say(options, StrCat("    ", v.view, ": ", v.rms_px, " px"));
+      for (const ViewResidual& v : c.views) Say(options, StrCat("    ", v.view, ": ", Fixed(v.rms_px, 4), " px"));
     }
   }
 }

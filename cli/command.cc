@@ -1,5 +1,7 @@
 #include "cli/command.h"
 
+#include <cstdio>
+
 #include <iostream>
 
 namespace facework {
@@ -16,6 +18,12 @@ void AddCommonOptions(CLI::App* step, CommonOptions* options, bool reads_session
 
 void Say(const CommonOptions& options, const std::string& line) {
   if (!options.quiet) std::cout << line << "\n";
+}
+
+std::string Fixed(double x, int digits) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof(buffer), "%.*f", digits, x);
+  return buffer;
 }
 
 }  // namespace facework

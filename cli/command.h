@@ -44,6 +44,9 @@ class StepJob {
 // Prints a summary line on stdout unless --quiet.
 void Say(const CommonOptions& options, const std::string& line);
 
+// x with `digits` decimals, for summary lines.
+std::string Fixed(double x, int digits);
+
 // Registration of each group of steps (one file each).
 void AddSynthCommands(CLI::App* app);
 void AddCheckCommand(CLI::App* app);

@@ -30,12 +30,6 @@ namespace fs = std::filesystem;
 namespace facework {
 namespace {
 
-std::string Fixed(double x, int digits) {
-  char buffer[64];
-  std::snprintf(buffer, sizeof(buffer), "%.*f", digits, x);
-  return buffer;
-}
-
 MarkerSet ReadStep(const fs::path& stem, const char* step) {
   if (!fs::exists(fs::path(stem.string() + ".ftraj"))) {
     throw Error(StrCat(stem.string(), ".ftraj: missing; expected the output of `facework ", step, "`"));

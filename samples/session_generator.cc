@@ -364,7 +364,7 @@ SessionSynthSummary GenerateSession(const fs::path& out, const SessionSynthOptio
   }
   // Ground truth, apart.
   Calibration calibration;
-  for (const Camera& camera : cameras) calibration.cameras.push_back({camera, std::nullopt, {}});
+  for (const Camera& camera : cameras) calibration.cameras.push_back({camera, std::nullopt, {}, std::nullopt});
   WriteCalibration(calibration, truth / "calibration.json");
   speaker.WriteBeadLayout(truth / "beads.json");
   WriteObj(speaker.face().rest_mesh(), truth / "face_rest.obj");

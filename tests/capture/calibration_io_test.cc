@@ -1,5 +1,6 @@
 #include "capture/calibration_io.h"
 
+#include <array>
 #include <filesystem>
 
 #include <unistd.h>
@@ -23,11 +24,22 @@ TEST(CalibrationIo, RoundTrip) {
   c.camera.world_from_camera = Rigid3d::FromAngleAxis(Eigen::Vector3d(0.1, 0.7, -0.05), Eigen::Vector3d(0.3, 0.01, 0.4));
   c.rms_px = 0.21;
   c.views = {{"board_00", 0.18}, {"board_03", 0.25}};
+  c.intrinsics_sd = std::array<double, CameraIntrinsics::kNumParams>{0.2, 0.25, 0.5, 0.375, 1e-3, 2e-3, 1e-5, 2e-5, 0};
   calibration.cameras.push_back(c);
+  CameraCalibration truth = c;  // ground truth has neither RMS nor deviations
+  truth.camera.id = "cam4";
+  truth.rms_px.reset();
+  truth.views.clear();
+  truth.intrinsics_sd.reset();
+  calibration.cameras.push_back(truth);
   const fs::path path = fs::temp_directory_path() / ("facework_cal_" + std::to_string(::getpid()) + ".json");
   WriteCalibration(calibration, path);
   const Calibration read = ReadCalibration(path);
-  ASSERT_EQ(read.cameras.size(), 1u);
+  ASSERT_EQ(read.cameras.size(), 2u);
+  ASSERT_TRUE(read.cameras[0].intrinsics_sd.has_value());
+  for (int i = 0; i < CameraIntrinsics::kNumParams; ++i) EXPECT_EQ((*read.cameras[0].intrinsics_sd)[i], (*c.intrinsics_sd)[i]);
+  EXPECT_FALSE(read.cameras[1].intrinsics_sd.has_value());
+  EXPECT_FALSE(read.cameras[1].rms_px.has_value());
   const Camera& r = read.cameras[0].camera;
   EXPECT_EQ(r.id, "cam3");
   for (int i = 0; i < CameraIntrinsics::kNumParams; ++i) EXPECT_EQ(r.intrinsics.params[i], c.camera.intrinsics.params[i]);
@@ -68,6 +80,15 @@ TEST(CalibrationIo, InvalidInput) {
   bad.replace(bad.find("\"fx\": 1000"), 10, "\"fx\": -5");
   expect(head + bad + "]}", "/cameras/0/fx");
   expect(head + cam + "," + cam + "]}", "duplicate camera id");
+  const std::string with_sd = cam.substr(0, cam.size() - 1) +
+                              R"(, "intrinsics_sd": {"fx": 0.2, "fy": 0.2, "cx": 0.5, "cy": 0.4, "distortion": [0, 0, 0, 0, 0]}})";
+  WriteFileAtomically(path, head + with_sd + "]}");
+  EXPECT_DOUBLE_EQ((*ReadCalibration(path).cameras[0].intrinsics_sd)[CameraIntrinsics::kCx], 0.5);
+  const auto replaced = [](std::string text, const std::string& from, const std::string& to) {
+    return text.replace(text.find(from), from.size(), to);
+  };
+  expect(head + replaced(with_sd, "\"cx\": 0.5", "\"cx\": -1") + "]}", "/cameras/0/intrinsics_sd/cx");
+  expect(head + replaced(with_sd, "[0, 0, 0, 0, 0]}}", "[0]}}") + "]}", "/cameras/0/intrinsics_sd/distortion");
   fs::remove(path);
 }
 

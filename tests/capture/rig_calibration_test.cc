@@ -97,6 +97,41 @@ TEST(CalibrateRig, RecoversASyntheticRig) {
   EXPECT_LT(after, before);
 }
 
+// The intrinsics' standard deviations come from the adjustment's covariance
+// scaled by the measured residual variance: they must grow with the corners'
+// noise in proportion, and over cameras and noise draws the principal point's
+// errors must be about one deviation (RMS of error / sd near 1).
+TEST(CalibrateRig, ReportsHonestIntrinsicDeviations) {
+  CameraRigOptions rig;
+  const std::vector<Camera> truth = MakeCameraRig(rig, 5);
+  const BoardSpec board = DefaultCalibrationBoard();
+  const std::vector<Rigid3d> poses = MakeBoardPoses(board, 30, 6);
+  double z2 = 0;
+  int n = 0;
+  for (const uint64_t seed : {11u, 12u, 13u}) {
+    const RigCalibrationResult low = CalibrateRig(board, Observe(truth, poses, board, 0.05, seed), {}, NullJob());
+    const RigCalibrationResult high = CalibrateRig(board, Observe(truth, poses, board, 0.2, seed), {}, NullJob());
+    for (size_t c = 0; c < truth.size(); ++c) {
+      ASSERT_TRUE(low.calibration.cameras[c].intrinsics_sd.has_value());
+      ASSERT_TRUE(high.calibration.cameras[c].intrinsics_sd.has_value());
+      const auto& sd_low = *low.calibration.cameras[c].intrinsics_sd;
+      const auto& sd_high = *high.calibration.cameras[c].intrinsics_sd;
+      for (const int k : {CameraIntrinsics::kFx, CameraIntrinsics::kCx, CameraIntrinsics::kCy}) {
+        EXPECT_GT(sd_low[k], 0.0);
+        EXPECT_NEAR(sd_high[k] / sd_low[k], 4.0, 0.6) << truth[c].id << " parameter " << k;
+      }
+      EXPECT_EQ(sd_low[CameraIntrinsics::kK3], 0.0);  // fixed
+      const CameraIntrinsics& e = high.calibration.cameras[c].camera.intrinsics;
+      const double zx = (e.cx() - truth[c].intrinsics.cx()) / sd_high[CameraIntrinsics::kCx];
+      const double zy = (e.cy() - truth[c].intrinsics.cy()) / sd_high[CameraIntrinsics::kCy];
+      z2 += zx * zx + zy * zy, n += 2;
+    }
+  }
+  const double rms_z = std::sqrt(z2 / n);
+  EXPECT_GT(rms_z, 0.5);
+  EXPECT_LT(rms_z, 1.6);
+}
+
 // Corners of known, unequal precision: weighted by their covariances, the
 // adjustment must beat the unweighted one that trusts the noisy corners as
 // much as the good ones.
