@@ -496,8 +496,11 @@ void C3dWriteOptions::Check() const {
 }
 
 MarkerSet ReadC3d(const fs::path& path, const C3dReadOptions& options) {
+  return ParseC3d(ReadFile(path), path, options);
+}
+
+MarkerSet ParseC3d(const std::string& data, const fs::path& path, const C3dReadOptions& options) {
   options.Check();
-  const std::string data = ReadFile(path);
   C3dBytes bytes(data, path);
   if (data.size() < kBlockBytes) {
     bytes.Fail(StrCat("truncated: ", data.size(), " bytes, a C3D file starts with a 512-byte header"));

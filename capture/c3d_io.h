@@ -2,6 +2,7 @@
 #define FACEWORK_CAPTURE_C3D_IO_H_
 
 #include <filesystem>
+#include <string>
 
 #include "capture/marker_set.h"
 
@@ -73,6 +74,8 @@ struct C3dWriteOptions {
 // bytes. A next-parameter pointer past the parameter section ends the chain
 // (old SGI writers byte-swap the last pointer).
 MarkerSet ReadC3d(const std::filesystem::path& path, const C3dReadOptions& options = {});
+// The same on a file's bytes already in memory; messages name `path`.
+MarkerSet ParseC3d(const std::string& data, const std::filesystem::path& path, const C3dReadOptions& options = {});
 
 // Writes a float C3D file (processor 84, Intel) that every C3D reader opens:
 // header block; parameter groups POINT (USED, SCALE, RATE, DATA_START,

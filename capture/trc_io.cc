@@ -57,7 +57,7 @@ std::optional<double> UnitsPerMetre(std::string_view units) {
 }
 
 // Splits the text into lines without their "\n" or "\r\n".
-std::vector<std::string> Lines(const std::string& text) {
+std::vector<std::string> Lines(std::string_view text) {
   std::vector<std::string> lines = Split(text, '\n');
   if (!lines.empty() && lines.back().empty()) lines.pop_back();
   for (std::string& line : lines) {
@@ -78,8 +78,10 @@ void TrcWriteOptions::Check() const {
   }
 }
 
-MarkerSet ReadTrc(const fs::path& path) {
-  const std::vector<std::string> lines = Lines(ReadFile(path));
+MarkerSet ReadTrc(const fs::path& path) { return ParseTrc(ReadFile(path), path); }
+
+MarkerSet ParseTrc(std::string_view text, const fs::path& path) {
+  const std::vector<std::string> lines = Lines(text);
   if (lines.empty() || Trim(lines[0]).rfind("PathFileType", 0) != 0) {
     Fail(path, 1, "expected the TRC header \"PathFileType\t4\t(X/Y/Z)\t<file>\"");
   }

@@ -3,6 +3,7 @@
 
 #include <filesystem>
 #include <string>
+#include <string_view>
 
 #include "capture/marker_set.h"
 
@@ -43,6 +44,8 @@ struct TrcWriteOptions {
 // a number, frame numbers that do not count up by one, a non-positive rate,
 // unknown units, duplicate labels.
 MarkerSet ReadTrc(const std::filesystem::path& path);
+// The same on a file's text already in memory; messages name `path`.
+MarkerSet ParseTrc(std::string_view text, const std::filesystem::path& path);
 
 // Writes a TRC file in the layout above, atomically: Frame# = first_frame +
 // frame index, Time = the time base's seconds of the frame, gaps as empty

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets with clang in build-fuzz/ and runs each for a
 # bounded time (default 60 s each), starting from the seed inputs in
-# fuzz/corpus/<target>/ and tests/data/segmentation/. Found crashes are saved
+# fuzz/corpus/<target>/, tests/data/segmentation/ and ../shared/data/c3d/. Found crashes are saved
 # as build-fuzz/artifacts/<target>/crash-*; the run exits non-zero if any
 # target failed. Not part of ./dev.sh test.
 # Usage: fuzz/run.sh [seconds_per_target] [target ...]
@@ -11,7 +11,7 @@ SECONDS_PER_TARGET=${1:-60}
 shift || true
 TARGETS=("$@")
 if ((${#TARGETS[@]} == 0)); then
-  TARGETS=(textgrid htk_label mlf eaf tiers_csv tiers_json)
+  TARGETS=(textgrid htk_label mlf eaf tiers_csv tiers_json c3d trc htk_mmf htk_parameters)
 fi
 BUILD=${FUZZ_BUILD_DIR:-build-fuzz}
 command -v clang++ >/dev/null || { echo "fuzz: clang++ not found: apt-get install clang (libFuzzer comes with it)" >&2; exit 1; }
@@ -26,6 +26,10 @@ for t in "${TARGETS[@]}"; do
   seeds=("fuzz/corpus/$t")
   case "$t" in
     textgrid) seeds+=(tests/data/segmentation) ;;
+    # The real captures of ../shared/data/c3d, when the checkout sits beside it.
+    c3d) for d in ../shared/data/c3d ../shared/data/c3d/sample01 ../shared/data/c3d/sample02; do
+           [[ -d "$d" ]] && seeds+=("$d")
+         done ;;
   esac
   echo "fuzz: $t for ${SECONDS_PER_TARGET}s" >&2
   if ! "$BUILD/fuzz/fuzz_$t" "$work" "${seeds[@]}" -max_total_time="$SECONDS_PER_TARGET" -timeout=10 \

@@ -94,6 +94,23 @@ class Scanner {
     Advance();
     return value;
   }
+  // An Integer() that counts `numbers_each` numbers still to come (a size):
+  // more than the rest of the text can hold (a number and a separator each)
+  // is an error, before anything that large is allocated.
+  int Count(const std::string& what, int min_value, int64_t numbers_each) {
+    const int line = current_.line;
+    const int n = Integer(what, min_value);
+    if (static_cast<int64_t>(n) * numbers_each > NumbersLeft()) {
+      Fail(line, StrCat(what, " ", n, " needs ", static_cast<int64_t>(n) * numbers_each,
+                        " numbers, the rest of the file holds at most ", NumbersLeft()));
+    }
+    return n;
+  }
+  // At most how many numbers the text after the current token can hold (the
+  // current token, if a word, is one of them).
+  int64_t NumbersLeft() const {
+    return static_cast<int64_t>(text_.size() - std::min(pos_, text_.size())) / 2 + 1;
+  }
   int Integer(const std::string& what, int min_value) {
     const int line = current_.line;
     const std::string word = current_.text;
@@ -311,7 +328,7 @@ class MmfParser {
   Eigen::VectorXd ParseVector(const std::string& keyword, int expected_size, const std::string& what) {
     const int line = scanner_.peek().line;
     scanner_.ExpectKeyword(keyword);
-    const int n = scanner_.Integer(StrCat("the size of the ", what), 0);
+    const int n = scanner_.Count(StrCat("the size of the ", what), 0, 1);
     if (expected_size >= 0 && n != expected_size) {
       Fail(line, StrCat("expected <", keyword, "> ", expected_size, " for the ", what, ", got <", keyword, "> ", n));
     }
@@ -325,6 +342,7 @@ class MmfParser {
     if (macros->count(name) != 0) Fail(line, StrCat("macro ", Quote(name), " is defined twice"));
     Eigen::VectorXd v = ParseVector(keyword, -1, StrCat("macro ", Quote(name)));
     if (keyword == "VARIANCE") CheckVariances(v, line, StrCat("macro ", Quote(name)));
+    longest_macro_vector_ = std::max<int64_t>(longest_macro_vector_, v.size());
     (*macros)[name] = std::move(v);
   }
 
@@ -430,6 +448,13 @@ class MmfParser {
     } else if (scanner_.PeekMacro('w')) {
       Fail(scanner_.peek().line, "~w stream weight macros are not supported");
     }
+    // Each stream's mean and variance follow inline or come from macros
+    // defined before: <VECSIZE> beyond both is no vector this file can hold,
+    // and is refused before it is allocated.
+    if (*vector_size_ > std::max(scanner_.NumbersLeft(), longest_macro_vector_)) {
+      Fail(scanner_.peek().line, StrCat(what, ": <VECSIZE> ", *vector_size_,
+                                        " is longer than any mean or variance the rest of the file can hold"));
+    }
     DiagonalGaussian g;
     g.mean.resize(*vector_size_);
     g.variance.resize(*vector_size_);
@@ -478,6 +503,10 @@ class MmfParser {
     const int line = scanner_.peek().line;
     scanner_.ExpectKeyword("TRANSP");
     const int n = scanner_.Integer("the size of the transition matrix", 3);
+    if (static_cast<int64_t>(n) * n > scanner_.NumbersLeft()) {
+      Fail(line, StrCat(what, ": <TRANSP> ", n, " needs ", static_cast<int64_t>(n) * n,
+                        " numbers, the rest of the file holds at most ", scanner_.NumbersLeft()));
+    }
     if (expected_size >= 0 && n != expected_size) {
       Fail(line, StrCat(what, ": expected <TRANSP> ", expected_size, " (<NUMSTATES>), got <TRANSP> ", n));
     }
@@ -624,6 +653,7 @@ class MmfParser {
   std::vector<int> stream_widths_;
   uint16_t parameter_kind_ = kHtkUser;
   std::map<std::string, Eigen::VectorXd> mean_macros_;
+  int64_t longest_macro_vector_ = 0;  // the longest ~u or ~v vector so far
   std::map<std::string, Eigen::VectorXd> variance_macros_;
   std::map<std::string, StreamPdf> mixpdf_macros_;
   std::map<std::string, DiagonalGaussian> state_macros_;

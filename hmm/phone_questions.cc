@@ -63,7 +63,10 @@ std::vector<PhoneQuestion> MakePhoneQuestions(const PhoneClassMap& classes,
   std::set<std::string> names;
   const std::pair<ContextPosition, const char*> positions[] = {
       {ContextPosition::kLeft, "L-"}, {ContextPosition::kCentre, "C-"}, {ContextPosition::kRight, "R-"}};
-  for (const auto& [position, prefix] : positions) {
+  for (const auto& entry : positions) {
+    // Named copies: a C++17 lambda cannot capture structured bindings.
+    const ContextPosition position = entry.first;
+    const char* const prefix = entry.second;
     auto add = [&](const std::string& name, const std::set<std::string>& phones) {
       PhoneQuestion q{prefix + name, position, phones};
       if (!names.insert(q.name).second) {

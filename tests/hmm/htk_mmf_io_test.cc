@@ -231,6 +231,16 @@ TEST(HtkMmf, InvalidInput) {
                         "h.mmf:2: expected a macro of type ~o ~h ~s ~t ~v ~u ~m, got ~r");
   EXPECT_ERROR_CONTAINS(ParseHtkMmf(Edited("~h \"x-a+b\"", "~h \"a\""), "f.mmf"),
                         "f.mmf:47: ~h \"a\" is defined twice");
+  // Sizes no file of this length can hold are refused before anything that
+  // large is allocated (found by fuzz/fuzz_htk_mmf).
+  EXPECT_ERROR_CONTAINS(ParseHtkMmf(Edited("<Mean> 2 4 5", "<Mean> 900000000 4 5"), "f.mmf"),
+                        "f.mmf:52: the size of the ~h \"x-a+b\" state 3 stream 1 mean 900000000 needs 900000000 numbers");
+  EXPECT_ERROR_CONTAINS(ParseHtkMmf("~o <VECSIZE> 1 <USER>\n~t \"t\" <TRANSP> 60000 0 1", "t.mmf"),
+                        "t.mmf:2: ~t \"t\": <TRANSP> 60000 needs 3600000000 numbers");
+  EXPECT_ERROR_CONTAINS(
+      ParseHtkMmf("~o <VECSIZE> 300000000 <USER>\n~h \"a\" <BEGINHMM> <NUMSTATES> 3\n<STATE> 2 <MEAN> 1 0", "v.mmf"),
+      "v.mmf:3: ~h \"a\" state 2: <VECSIZE> 300000000 is longer than any mean or variance the rest of the file can "
+      "hold");
 }
 
 TEST(HtkMmf, WriteIsAtomic) {
