@@ -6,7 +6,7 @@
 #   ./dev.sh bench   build and run the benchmark programs of bench/
 #   ./dev.sh build   install what is missing and build
 #   ./dev.sh fuzz [S] build the libFuzzer targets with clang (build-fuzz/) and run
-#                    each label parser's for S seconds (default 60); not part of test
+#                    each file reader's for S seconds (default 60); not part of test
 # Environment: BUILD_DIR (default build), JOBS (default: all cores), CI=true
 # turns warnings into errors.
 set -euo pipefail

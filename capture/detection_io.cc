@@ -63,8 +63,9 @@ void DetectionWriter::Close() {
   file_.reset();
 }
 
-CameraDetections ReadDetections(const fs::path& path) {
-  const std::string bytes = ReadFile(path);
+CameraDetections ReadDetections(const fs::path& path) { return ParseDetections(ReadFile(path), path); }
+
+CameraDetections ParseDetections(const std::string& bytes, const fs::path& path) {
   if (bytes.size() < sizeof(kMagic) || std::memcmp(bytes.data(), kMagic, sizeof(kMagic)) != 0) {
     throw Error(StrCat(path.string(), ": byte 0: not a facework detection file (expected \"FWDET\" version 1)"));
   }

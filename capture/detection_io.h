@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "capture/bead_detector.h"
@@ -50,6 +51,8 @@ class DetectionWriter {
 // offset: a bad magic, a truncated record, frames out of order, a colour out
 // of range, a coordinate that is not finite.
 CameraDetections ReadDetections(const std::filesystem::path& path);
+// The same on a file's bytes already in memory; messages name `path`.
+CameraDetections ParseDetections(const std::string& bytes, const std::filesystem::path& path);
 
 }  // namespace facework
 

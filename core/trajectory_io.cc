@@ -67,8 +67,10 @@ void WriteTrajectoryCsv(const Trajectory& trajectory, const fs::path& path) {
   WriteFileAtomically(path, out.str());
 }
 
-Trajectory ReadTrajectoryCsv(const fs::path& path) {
-  std::istringstream in(ReadFile(path));
+Trajectory ReadTrajectoryCsv(const fs::path& path) { return ParseTrajectoryCsv(ReadFile(path), path); }
+
+Trajectory ParseTrajectoryCsv(const std::string& text, const fs::path& path) {
+  std::istringstream in(text);
   std::string line;
   if (!std::getline(in, line) || line.rfind(kCsvComment, 0) != 0) {
     throw Error(StrCat(path.string(), ":1: expected the header comment \"", kCsvComment,
@@ -160,8 +162,9 @@ void WriteTrajectoryBinary(const Trajectory& trajectory, const fs::path& path,
   WriteFileAtomically(path, out);
 }
 
-Trajectory ReadTrajectoryBinary(const fs::path& path) {
-  const std::string data = ReadFile(path);
+Trajectory ReadTrajectoryBinary(const fs::path& path) { return ParseTrajectoryBinary(ReadFile(path), path); }
+
+Trajectory ParseTrajectoryBinary(const std::string& data, const fs::path& path) {
   ByteReader reader(data, path);
   if (std::memcmp(reader.Take(sizeof(kMagic), "the FWTRAJ magic"), kMagic, sizeof(kMagic)) != 0) {
     throw Error(StrCat(path.string(), ": not a facework trajectory (bad magic at byte 0)"));

@@ -2,6 +2,7 @@
 #define FACEWORK_CORE_TRAJECTORY_IO_H_
 
 #include <filesystem>
+#include <string>
 
 #include "core/trajectory.h"
 
@@ -15,6 +16,8 @@ namespace facework {
 // offset_s=..", so a spreadsheet still opens the file.
 void WriteTrajectoryCsv(const Trajectory& trajectory, const std::filesystem::path& path);
 Trajectory ReadTrajectoryCsv(const std::filesystem::path& path);
+// The same on a file's text already in memory; messages name `path`.
+Trajectory ParseTrajectoryCsv(const std::string& text, const std::filesystem::path& path);
 
 // Binary (.ftraj), little-endian:
 //   "FWTRAJ\0\0" (8 bytes) | u32 version=1 | u32 value_bytes (4 or 8)
@@ -27,6 +30,8 @@ enum class ValuePrecision { kFloat32, kFloat64 };
 void WriteTrajectoryBinary(const Trajectory& trajectory, const std::filesystem::path& path,
                            ValuePrecision precision = ValuePrecision::kFloat64);
 Trajectory ReadTrajectoryBinary(const std::filesystem::path& path);
+// The same on a file's bytes already in memory; messages name `path`.
+Trajectory ParseTrajectoryBinary(const std::string& data, const std::filesystem::path& path);
 
 // Reads either format, chosen by the extension (.csv or .ftraj).
 Trajectory ReadTrajectory(const std::filesystem::path& path);
