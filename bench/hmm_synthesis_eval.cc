@@ -251,7 +251,10 @@ int Run(int argc, char** argv) {
            {"test, ML DP", &corpus.test, DurationAllocation::kMaximumLikelihood, false},
            {"test, ML DP, true gestural (rep.)", &corpus.test, DurationAllocation::kMaximumLikelihood, true}}) {
     Errors e;
-    synth_s += SecondsOf([&] { e = SynthesisErrors(*data, ci, corpus.channels, allocation, gestural); });
+    const std::vector<CorpusUtterance>& rows = *data;  // named: a C++17 lambda cannot capture bindings
+    const DurationAllocation how = allocation;
+    const bool true_gestural = gestural;
+    synth_s += SecondsOf([&] { e = SynthesisErrors(rows, ci, corpus.channels, how, true_gestural); });
     PrintRmseRow(name, e, corpus.channels);
   }
   std::printf("synthesis of the %zu rows above: %.2f s\n", size_t{5}, synth_s);

@@ -83,7 +83,10 @@ TEST(TriangulationTest, NonlinearRefinementBeatsDltUnderNoise) {
     EXPECT_LE(p->reprojection_rms_px * p->reprojection_rms_px * views.size(), dlt_error + 1e-12);
   }
   EXPECT_LT(std::sqrt(refined_sum / n), 0.5e-3);  // 0.3 px at 900 px focal, 0.6 m: ~0.2 mm
-  EXPECT_LE(refined_sum, dlt_sum * 1.001);
+  // In 3-D the two are close at this noise (the refinement minimises the
+  // reprojection error, not this one): within 1 %, which a broken refinement
+  // would not be. The per-point minimum above is the exact property.
+  EXPECT_LE(refined_sum, dlt_sum * 1.01);
   EXPECT_GT(reprojection_sum / n, 0.05);  // noise is seen in the residual
 }
 

@@ -181,7 +181,8 @@ TEST(InsertBoundary, InvalidInput) {
 TEST(RemoveBoundary, MergedLabel) {
   const std::vector<std::pair<MergedLabel, std::string>> cases = {
       {MergedLabel::kLeft, "b"}, {MergedLabel::kRight, "a"}, {MergedLabel::kConcatenate, "b+a"}};
-  for (const auto& [merged, label] : cases) {
+  for (const auto& [merged, merged_label] : cases) {
+    const std::string label = merged_label;  // named: a C++17 lambda cannot capture bindings
     RemoveBoundary remove("phones", 2, merged, "+");
     ApplyUndoRedo(&remove, [&](const TierDocument& doc) {
       const IntervalTier& phones = *doc.FindIntervalTier("phones");
