@@ -7,6 +7,7 @@
 #include <fstream>
 #include <string>
 
+#include "capture/calibration_io.h"
 #include "capture/marker_set.h"
 #include "core/trajectory_io.h"
 #include "fitting/articulatory_model.h"
@@ -44,6 +45,23 @@ TEST_F(FittingCli, StepsNeedTheirInputs) {
   EXPECT_EQ(fit.status, 1);
   EXPECT_NE(fit.out.find("beads_3d.ftraj: missing; expected the output of `facework triangulate`"), std::string::npos)
       << fit.out;
+}
+
+TEST_F(FittingCli, CalibrateReportsTheIntrinsicsUncertainty) {
+  // 14 board views leave the principal points a pixel or more uncertain: each
+  // camera's line gives value +- sd, and the thin ones are warned about.
+  const RunResult calibrate = RunFacework("calibrate --session " + dir_->string());
+  ASSERT_EQ(calibrate.status, 0) << calibrate.out;
+  EXPECT_NE(calibrate.out.find("principal point "), std::string::npos) << calibrate.out;
+  EXPECT_NE(calibrate.out.find(" +- "), std::string::npos) << calibrate.out;
+  EXPECT_NE(calibrate.out.find("warning: camera cam"), std::string::npos) << calibrate.out;
+  const Calibration written = ReadCalibration(*dir_ / "derived" / "calibration.json");
+  ASSERT_EQ(written.cameras.size(), 4u);
+  for (const CameraCalibration& c : written.cameras) {
+    ASSERT_TRUE(c.intrinsics_sd.has_value()) << c.camera.id;
+    EXPECT_GT((*c.intrinsics_sd)[CameraIntrinsics::kCx], 0.2) << c.camera.id;
+    EXPECT_LT((*c.intrinsics_sd)[CameraIntrinsics::kCx], 10.0) << c.camera.id;
+  }
 }
 
 TEST_F(FittingCli, RunGivesArticulationAndMeshes) {
