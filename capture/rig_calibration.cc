@@ -419,7 +419,8 @@ RigCalibrationResult CalibrateRig(const BoardSpec& board, const std::vector<Came
     ceres::Covariance covariance(covariance_options);
     std::vector<std::pair<const double*, const double*>> wanted;
     for (int c = 0; c < num_cameras; ++c) {
-      if (problem.HasParameterBlock(intrinsics[c].data())) wanted.emplace_back(intrinsics[c].data(), intrinsics[c].data());
+      const double* block = intrinsics[c].data();
+      if (problem.HasParameterBlock(block)) wanted.emplace_back(block, block);
     }
     // A rank-deficient adjustment (too few views for a camera) has no
     // covariance: the deviations are then left out, not made up.

@@ -37,7 +37,9 @@ TEST(CalibrationIo, RoundTrip) {
   const Calibration read = ReadCalibration(path);
   ASSERT_EQ(read.cameras.size(), 2u);
   ASSERT_TRUE(read.cameras[0].intrinsics_sd.has_value());
-  for (int i = 0; i < CameraIntrinsics::kNumParams; ++i) EXPECT_EQ((*read.cameras[0].intrinsics_sd)[i], (*c.intrinsics_sd)[i]);
+  for (int i = 0; i < CameraIntrinsics::kNumParams; ++i) {
+    EXPECT_EQ((*read.cameras[0].intrinsics_sd)[i], (*c.intrinsics_sd)[i]);
+  }
   EXPECT_FALSE(read.cameras[1].intrinsics_sd.has_value());
   EXPECT_FALSE(read.cameras[1].rms_px.has_value());
   const Camera& r = read.cameras[0].camera;
@@ -81,7 +83,8 @@ TEST(CalibrationIo, InvalidInput) {
   expect(head + bad + "]}", "/cameras/0/fx");
   expect(head + cam + "," + cam + "]}", "duplicate camera id");
   const std::string with_sd = cam.substr(0, cam.size() - 1) +
-                              R"(, "intrinsics_sd": {"fx": 0.2, "fy": 0.2, "cx": 0.5, "cy": 0.4, "distortion": [0, 0, 0, 0, 0]}})";
+                              R"(, "intrinsics_sd": {"fx": 0.2, "fy": 0.2, "cx": 0.5, "cy": 0.4, )"
+                              R"("distortion": [0, 0, 0, 0, 0]}})";
   WriteFileAtomically(path, head + with_sd + "]}");
   EXPECT_DOUBLE_EQ((*ReadCalibration(path).cameras[0].intrinsics_sd)[CameraIntrinsics::kCx], 0.5);
   const auto replaced = [](std::string text, const std::string& from, const std::string& to) {

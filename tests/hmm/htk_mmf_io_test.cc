@@ -234,7 +234,8 @@ TEST(HtkMmf, InvalidInput) {
   // Sizes no file of this length can hold are refused before anything that
   // large is allocated (found by fuzz/fuzz_htk_mmf).
   EXPECT_ERROR_CONTAINS(ParseHtkMmf(Edited("<Mean> 2 4 5", "<Mean> 900000000 4 5"), "f.mmf"),
-                        "f.mmf:52: the size of the ~h \"x-a+b\" state 3 stream 1 mean 900000000 needs 900000000 numbers");
+                        "f.mmf:52: the size of the ~h \"x-a+b\" state 3 stream 1 mean 900000000 needs 900000000 "
+                        "numbers");
   EXPECT_ERROR_CONTAINS(ParseHtkMmf("~o <VECSIZE> 1 <USER>\n~t \"t\" <TRANSP> 60000 0 1", "t.mmf"),
                         "t.mmf:2: ~t \"t\": <TRANSP> 60000 needs 3600000000 numbers");
   EXPECT_ERROR_CONTAINS(
