@@ -720,7 +720,7 @@ bool BeadDetector::FitTouchingDisc(const cv::Mat& bgr, const void* runs_in, int 
   // detection threshold, or of this colour but apart from the blob.
   const int min_chroma = options_.min_chroma;
   float observed[kMaxFitBox * kMaxFitBox];
-  double sw = 0, sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0;
+  Moments m;  // of the bead's pixels, in window coordinates
   for (int v = 0; v < h; ++v) {
     const uint8_t* row = bgr.ptr<uint8_t>(by0 + v) + 3 * bx0;
     uint64_t others = 0;
@@ -733,7 +733,7 @@ bool BeadDetector::FitTouchingDisc(const cv::Mat& bgr, const void* runs_in, int 
         const bool mine = colour == own && ((near[v] >> x) & 1);
         if (mine) {
           o = PixelWeight(mx, chroma);
-          sw += o, sx += o * x, sy += o * v, sxx += o * x * x, syy += o * v * v, sxy += o * x * v;
+          m.w += o, m.wx += o * x, m.wy += o * v, m.wxx += o * x * x, m.wyy += o * v * v, m.wxy += o * x * v;
         } else if (colour >= 0 && (colour == own || chroma >= min_chroma)) {
           others |= uint64_t{1} << x;
         }
@@ -742,15 +742,10 @@ bool BeadDetector::FitTouchingDisc(const cv::Mat& bgr, const void* runs_in, int 
     }
     other[v] = others;
   }
-  if (sw <= 0) return false;
+  if (m.w <= 0) return false;
   // Radius prior from the spread along the major axis: a disc cut by a chord
   // up to its centre keeps the variance r^2 / 4 along the chord.
-  const double mean_x = sx / sw, mean_y = sy / sw;
-  const double cxx = sxx / sw - mean_x * mean_x + 1.0 / 12, cyy = syy / sw - mean_y * mean_y + 1.0 / 12;
-  const double cxy = sxy / sw - mean_x * mean_y;
-  const double half_trace = 0.5 * (cxx + cyy);
-  const double major = half_trace + std::sqrt(std::max(0.0, half_trace * half_trace - (cxx * cyy - cxy * cxy)));
-  const double r_prior = std::round(2048.0 * std::sqrt(major)) / 1024.0;
+  const double r_prior = std::round(2048.0 * std::sqrt(ShapeOf(m).major)) / 1024.0;
   // The pixels the fit reads: inside the blob's box plus the margin, and not
   // within kHiddenPx of another bead's pixel, where this bead may be hidden
   // or its colour mixed with the other's.
