@@ -94,17 +94,13 @@ class Scanner {
     Advance();
     return value;
   }
-  // An Integer() that counts `numbers_each` numbers still to come (a size):
-  // more than the rest of the text can hold (a number and a separator each)
-  // is an error, before anything that large is allocated.
-  int Count(const std::string& what, int min_value, int64_t numbers_each) {
-    const int line = current_.line;
-    const int n = Integer(what, min_value);
-    if (static_cast<int64_t>(n) * numbers_each > NumbersLeft()) {
-      Fail(line, StrCat(what, " ", n, " needs ", static_cast<int64_t>(n) * numbers_each,
-                        " numbers, the rest of the file holds at most ", NumbersLeft()));
+  // Throws, at `line`, unless `numbers` more numbers fit in the rest of the
+  // text (a number and a separator each): a declared size is checked so
+  // before anything that large is allocated. `what` names the size.
+  void ExpectRoomFor(int64_t numbers, int line, const std::string& what) const {
+    if (numbers > NumbersLeft()) {
+      Fail(line, StrCat(what, " needs ", numbers, " numbers, the rest of the file holds at most ", NumbersLeft()));
     }
-    return n;
   }
   // At most how many numbers the text after the current token can hold (the
   // current token, if a word, is one of them).
@@ -328,7 +324,10 @@ class MmfParser {
   Eigen::VectorXd ParseVector(const std::string& keyword, int expected_size, const std::string& what) {
     const int line = scanner_.peek().line;
     scanner_.ExpectKeyword(keyword);
-    const int n = scanner_.Count(StrCat("the size of the ", what), 0, 1);
+    const int size_line = scanner_.peek().line;
+    const std::string size_what = StrCat("the size of the ", what);
+    const int n = scanner_.Integer(size_what, 0);
+    scanner_.ExpectRoomFor(n, size_line, StrCat(size_what, " ", n));
     if (expected_size >= 0 && n != expected_size) {
       Fail(line, StrCat("expected <", keyword, "> ", expected_size, " for the ", what, ", got <", keyword, "> ", n));
     }
@@ -503,10 +502,7 @@ class MmfParser {
     const int line = scanner_.peek().line;
     scanner_.ExpectKeyword("TRANSP");
     const int n = scanner_.Integer("the size of the transition matrix", 3);
-    if (static_cast<int64_t>(n) * n > scanner_.NumbersLeft()) {
-      Fail(line, StrCat(what, ": <TRANSP> ", n, " needs ", static_cast<int64_t>(n) * n,
-                        " numbers, the rest of the file holds at most ", scanner_.NumbersLeft()));
-    }
+    scanner_.ExpectRoomFor(static_cast<int64_t>(n) * n, line, StrCat(what, ": <TRANSP> ", n));
     if (expected_size >= 0 && n != expected_size) {
       Fail(line, StrCat(what, ": expected <TRANSP> ", expected_size, " (<NUMSTATES>), got <TRANSP> ", n));
     }
