@@ -91,8 +91,11 @@ std::vector<int> Neighbourhood(const View& view, const std::vector<int>& bead_co
 // overlap (the first that applies): part hidden by the face, part hidden by
 // nearer beads, wholly visible but touching a bead of its colour, of another
 // colour, or nothing. Shows where the errors beyond the p95 target come from.
+// The first two classes are the beads less than 99 % visible (what the face
+// leaves of a bead is at least what nearer beads leave of it).
 struct ErrorClasses {
   static constexpr int kCount = 5;
+  static constexpr int kFirstWhole = 2;  // classes [0, 2): partly hidden; [2, 5): wholly visible
   static constexpr double kFarPx = 0.5;
   std::vector<double> errors[kCount];
   // Per camera and bead, the error vectors of its "alone" matches: their
@@ -114,6 +117,12 @@ struct ErrorClasses {
       errors[k].push_back(error.norm());
       if (k == kCount - 1) alone_by_bead[{camera, b}].push_back(error);
     }
+  }
+  // The errors of classes [first, last) together.
+  std::vector<double> Joined(int first, int last) const {
+    std::vector<double> out;
+    for (int k = first; k < last; ++k) out.insert(out.end(), errors[k].begin(), errors[k].end());
+    return out;
   }
   void Print(const char* name) const {
     static const char* const kNames[kCount] = {"part hidden by the face", "part hidden by nearer beads",
@@ -351,7 +360,6 @@ int main(int argc, char** argv) {
     Score ours_face, ours_roi_face, blob_default_face, blob_tuned_face;  // under the renderer's fraction alone
     Score ours_cold, ours_roi_cold;                                      // timing only: frames cold in memory
     double window_px_per_frame = 0.0;                                    // ROI windows' area, before merging
-    Score ours_whole, ours_hidden;  // ours, full frame, beads wholly / partly visible
     Score ours_by_neighbours[3];    // ... whose disc overlaps none, another colour's, its colour's
     ErrorClasses classes_fast, classes_fit;  // both detectors' errors by what hides or touches a bead
     // Confidence of ours (full frame) against the error: matches and those
@@ -518,7 +526,6 @@ int main(int argc, char** argv) {
           const int i = match_of_truth[b];
           if (i < 0 || views[f].visible[b] < 0.5f) continue;
           const double e = (found[f][i].centre_px - views[f].truth[b]).norm();
-          (views[f].visible[b] >= 0.99f ? ours_whole : ours_hidden).errors.push_back(e);
           ours_by_neighbours[neighbours[b]].errors.push_back(e);
           for (int band = 0; band < kBands; ++band) {
             if (found[f][i].confidence < band_edges[band + 1]) {
@@ -615,10 +622,12 @@ int main(int argc, char** argv) {
             : "full frame at frame 0 only");
     std::printf("  frames cold in memory: full frame %.0f frames/s, ROI %.0f frames/s, ROI %.1fx\n", ours_cold.Fps(),
                 ours_roi_cold.Fps(), ours_roi_cold.Fps() / ours_cold.Fps());
+    const std::vector<double> whole = classes_fast.Joined(ErrorClasses::kFirstWhole, ErrorClasses::kCount);
+    const std::vector<double> hidden = classes_fast.Joined(0, ErrorClasses::kFirstWhole);
     std::printf("  ours, full frame, centroid error: wholly visible beads med %.3f p95 %.3f px (%zu), "
                 "partly hidden med %.3f p95 %.3f px (%zu)\n",
-                ours_whole.Quantile(0.5), ours_whole.Quantile(0.95), ours_whole.errors.size(),
-                ours_hidden.Quantile(0.5), ours_hidden.Quantile(0.95), ours_hidden.errors.size());
+                Quantile(whole, 0.5), Quantile(whole, 0.95), whole.size(), Quantile(hidden, 0.5),
+                Quantile(hidden, 0.95), hidden.size());
     std::printf("  ours, full frame, centroid error by what a bead's true disc overlaps in the image: ");
     const char* const neighbourhoods[3] = {"no other bead", "beads of other colours", "a bead of its colour"};
     for (int k = 0; k < 3; ++k) {
