@@ -1,5 +1,6 @@
 #include "capture/calibration_io.h"
 
+#include <array>
 #include <cmath>
 #include <set>
 
@@ -13,6 +14,13 @@ namespace facework {
 namespace {
 constexpr char kFormatTag[] = "facework-calibration";
 constexpr char kModel[] = "opencv-pinhole-k1k2p1p2k3";
+
+// The five distortion entries of a CameraIntrinsics-ordered array, in
+// OpenCV's order [k1, k2, p1, p2, k3] (values or their deviations).
+nlohmann::json DistortionJson(const std::array<double, CameraIntrinsics::kNumParams>& p) {
+  return {p[CameraIntrinsics::kK1], p[CameraIntrinsics::kK2], p[CameraIntrinsics::kP1], p[CameraIntrinsics::kP2],
+          p[CameraIntrinsics::kK3]};
+}
 }  // namespace
 
 const CameraCalibration* Calibration::Find(const std::string& id) const {
@@ -38,9 +46,7 @@ void WriteCalibration(const Calibration& calibration, const std::filesystem::pat
         {"fy", p[CameraIntrinsics::kFy]},
         {"cx", p[CameraIntrinsics::kCx]},
         {"cy", p[CameraIntrinsics::kCy]},
-        {"distortion",
-         {p[CameraIntrinsics::kK1], p[CameraIntrinsics::kK2], p[CameraIntrinsics::kP1],
-          p[CameraIntrinsics::kP2], p[CameraIntrinsics::kK3]}},
+        {"distortion", DistortionJson(p)},
         {"world_from_camera",
          {{"rotation_wxyz", {q.w(), q.x(), q.y(), q.z()}},
           {"translation_m", {t.x(), t.y(), t.z()}}}}};
@@ -55,9 +61,7 @@ void WriteCalibration(const Calibration& calibration, const std::filesystem::pat
                             {"fy", sd[CameraIntrinsics::kFy]},
                             {"cx", sd[CameraIntrinsics::kCx]},
                             {"cy", sd[CameraIntrinsics::kCy]},
-                            {"distortion",
-                             {sd[CameraIntrinsics::kK1], sd[CameraIntrinsics::kK2], sd[CameraIntrinsics::kP1],
-                              sd[CameraIntrinsics::kP2], sd[CameraIntrinsics::kK3]}}};
+                            {"distortion", DistortionJson(sd)}};
     }
     j["cameras"].push_back(e);
   }
