@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <utility>
 
 #include "core/error.h"
@@ -46,12 +47,90 @@ bool IsVowelSymbol(const std::string& s) {
   return false;
 }
 
-double Dominance(const ScriptSegment& s, double t, bool first, bool last) {
-  double d = 0.0;
-  if (t < s.gestural_start_s && !first) d = s.gestural_start_s - t;
-  if (t > s.gestural_end_s && !last) d = t - s.gestural_end_s;
-  const double u = d / s.tau_s;
+// exp(-(d / tau)^2) at a distance d from the plateau [start, end]; an empty
+// plateau (start > end) peaks at its midpoint below 1.
+double Dominance(double start_s, double end_s, double tau_s, double t) {
+  const double d = std::max({start_s - t, t - end_s, 0.0});
+  const double u = d / tau_s;
   return u > 6.0 ? 0.0 : std::exp(-u * u);
+}
+
+// Parameter k at time t from the segments first..last (the others are too far
+// to matter at t: see PlacePlateaus).
+double SpeechAt(const std::vector<ScriptSegment>& s, size_t first, size_t last, int k, double t) {
+  double numerator = 0, denominator = 0;
+  for (size_t j = first; j <= last; ++j) {
+    const double d = s[j].weight[k] * Dominance(s[j].plateau_start_s[k], s[j].plateau_end_s[k], s[j].tau_s, t);
+    numerator += d * s[j].target[k];
+    denominator += d;
+  }
+  return numerator / denominator;
+}
+
+// Places each segment's plateaus (ScriptSegment::plateau_start_s) so that at
+// each gestural boundary g between a and b every parameter is midway between
+// a's and b's targets. One edge moves per boundary and parameter: b's plateau
+// starts at g + x (x > 0) or a's ends at g + x (x < 0), x in [-3 tau_a,
+// 3 tau_b]; the midway value is monotonic in x, so bisection finds it, and
+// Gauss-Seidel sweeps settle the interactions of neighbouring boundaries. A
+// parameter the two targets hardly differ on gets the plateau edges where
+// the two dominances are equal instead (x = tau sqrt(ln(w_hi / w_lo))), the
+// same rule where other segments do not matter. A boundary whose midway
+// cannot be reached (a gesture too short to get there) keeps the nearest
+// bound. The first and last plateaus are infinite outwards.
+void PlacePlateaus(std::vector<ScriptSegment>* segments) {
+  std::vector<ScriptSegment>& s = *segments;
+  const size_t n = s.size();
+  const double inf = std::numeric_limits<double>::infinity();
+  for (ScriptSegment& seg : s) {
+    seg.plateau_start_s.fill(seg.gestural_start_s);
+    seg.plateau_end_s.fill(seg.gestural_end_s);
+  }
+  s.front().plateau_start_s.fill(-inf);
+  s.back().plateau_end_s.fill(inf);
+  constexpr size_t kReach = 5;          // segments either side that can matter
+  constexpr double kVisible = 0.05;     // target difference worth a midway
+  constexpr int kSweeps = 3, kBisections = 30;
+  for (int k = 0; k < kNumSpeechParams; ++k) {
+    for (int sweep = 0; sweep < kSweeps; ++sweep) {
+      for (size_t i = 1; i < n; ++i) {
+        ScriptSegment& a = s[i - 1];
+        ScriptSegment& b = s[i];
+        const double g = b.gestural_start_s;
+        const auto place = [&](double x) {
+          a.plateau_end_s[k] = g + std::min(x, 0.0);
+          b.plateau_start_s[k] = g + std::max(x, 0.0);
+        };
+        const double wa = a.weight[k], wb = b.weight[k];
+        const double diff = b.target[k] - a.target[k];
+        if (std::abs(diff) < kVisible) {
+          place(wb > wa ? b.tau_s * std::sqrt(std::log(wb / wa)) : -a.tau_s * std::sqrt(std::log(wa / wb)));
+          continue;
+        }
+        const double mid = 0.5 * (a.target[k] + b.target[k]);
+        const size_t first = i - 1 >= kReach ? i - 1 - kReach : 0, last = std::min(n - 1, i + kReach);
+        // +1/2 when the trajectory at g is at b's target, -1/2 at a's.
+        const auto error = [&](double x) {
+          place(x);
+          return (SpeechAt(s, first, last, k, g) - mid) / diff;
+        };
+        double lo = -3 * a.tau_s, hi = 3 * b.tau_s;
+        if (error(lo) <= 0) {
+          place(lo);
+          continue;
+        }
+        if (error(hi) >= 0) {
+          place(hi);
+          continue;
+        }
+        for (int it = 0; it < kBisections; ++it) {
+          const double x = 0.5 * (lo + hi);
+          (error(x) > 0 ? lo : hi) = x;
+        }
+        place(0.5 * (lo + hi));
+      }
+    }
+  }
 }
 
 std::string Triphone(const std::vector<std::string>& phones, size_t i) {
@@ -289,18 +368,15 @@ UtteranceScript BuildUtterance(const std::vector<std::string>& phones, const Spe
     }
     script.segments.push_back(s);
   }
+  PlacePlateaus(&script.segments);
   return script;
 }
 
 SpeechVector UtteranceScript::SpeechAt(double t) const {
   SpeechVector numerator{}, denominator{};
-  const size_t n = segments.size();
-  for (size_t i = 0; i < n; ++i) {
-    const ScriptSegment& s = segments[i];
-    const double g = Dominance(s, t, i == 0, i + 1 == n);
-    if (g == 0.0) continue;
+  for (const ScriptSegment& s : segments) {
     for (int k = 0; k < kNumSpeechParams; ++k) {
-      const double d = s.weight[k] * g;
+      const double d = s.weight[k] * Dominance(s.plateau_start_s[k], s.plateau_end_s[k], s.tau_s, t);
       numerator[k] += d * s.target[k];
       denominator[k] += d;
     }

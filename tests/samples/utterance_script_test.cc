@@ -1,5 +1,6 @@
 #include "samples/utterance_script.h"
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 
@@ -10,6 +11,19 @@
 
 namespace facework {
 namespace {
+
+// The first instant in [from_s, to_s] where parameter k crosses `level`
+// (either way), linearly interpolated between 1 ms samples; -1 if none.
+double Crossing(const UtteranceScript& s, int k, double level, double from_s, double to_s) {
+  double t0 = from_s, v0 = s.SpeechAt(t0)[k] - level;
+  for (double t1 = from_s + 0.001; t1 <= to_s; t1 += 0.001) {
+    const double v1 = s.SpeechAt(t1)[k] - level;
+    if ((v0 < 0) != (v1 < 0)) return t0 + v0 / (v0 - v1) * (t1 - t0);
+    t0 = t1;
+    v0 = v1;
+  }
+  return -1;
+}
 
 TEST(RepairBoundaries, KeepsMinimumGapWithLeastChange) {
   const std::vector<double> b = {0.0, 0.30, 0.25, 0.27, 0.60, 1.0};
@@ -66,24 +80,73 @@ TEST(BuildUtterance, RoundingAnticipatesByItsLag) {
     EXPECT_GE(b.realised_lag_ms, lo - 4 * lags.occurrence_sd_ms());
     EXPECT_LE(b.realised_lag_ms, hi + 4 * lags.occurrence_sd_ms());
     EXPECT_LT(b.realised_lag_ms, -30.0);
-    // Where protrusion crosses from the /i/ target to the /y/ one,
-    // sampled at 100 Hz as the corpus is.
-    // (With unequal dominance weights, "halfway" is the weighted mean.)
-    const double wi = s.segments[1].weight[kLipRounding], wy = s.segments[2].weight[kLipRounding];
-    const double mid = (wi * s.segments[1].target[kLipRounding] + wy * s.segments[2].target[kLipRounding]) / (wi + wy);
-    double crossing = -1;
-    for (int f = 1; f < 200; ++f) {
-      const double t0 = (f - 1) / 100.0, t1 = f / 100.0;
-      const double r0 = s.SpeechAt(t0)[kLipRounding], r1 = s.SpeechAt(t1)[kLipRounding];
-      if (r0 < mid && r1 >= mid) {
-        crossing = t0 + (mid - r0) / (r1 - r0) * (t1 - t0);
-        break;
-      }
-    }
+    // Where protrusion crosses midway from the /i/ target to the /y/ one,
+    // sampled at 100 Hz as the corpus is: the gestural boundary.
+    const double mid = 0.5 * (s.segments[1].target[kLipRounding] + s.segments[2].target[kLipRounding]);
+    const double crossing = Crossing(s, kLipRounding, mid, 0.0, 2.0);
     ASSERT_GT(crossing, 0);
     EXPECT_LT(crossing, b.acoustic_s);
-    EXPECT_NEAR(crossing, b.acoustic_s + b.realised_lag_ms / 1000.0, 0.010) << "seed " << seed;
+    EXPECT_NEAR(crossing, b.gestural_s, 0.003) << "seed " << seed;
   }
+}
+
+// A bilabial's lip movement lies within its gestural segment, which is
+// shorter than its acoustic one: the closing and the opening cross midway
+// at its gestural boundaries, however much heavier its lip weight is than
+// the vowels'.
+TEST(BuildUtterance, BilabialMovesWithinItsGesturalSegment) {
+  const SpeakerModel speaker = SpeakerModel::Default();
+  const LagModel lags = LagModel::Default();
+  UtteranceOptions options;
+  options.target_noise_sd = 0.0;
+  const std::vector<std::string> phones = {"_", "a", "p", "a", "_"};
+  const std::vector<double> durations = {0.6, 0.2, 0.1, 0.2, 0.6};
+  for (uint64_t seed = 1; seed <= 20; ++seed) {
+    const UtteranceScript s = BuildUtterance(phones, speaker, lags, seed, seed + 100, "t", 0.0, options, durations);
+    const ScriptSegment& p = s.segments[2];
+    ASSERT_GT(p.weight[kLowerLip], 2 * s.segments[1].weight[kLowerLip]);
+    EXPECT_LT(p.gestural_end_s - p.gestural_start_s, p.acoustic_end_s - p.acoustic_start_s);
+    const double centre = 0.5 * (p.gestural_start_s + p.gestural_end_s);
+    const double closing =
+        Crossing(s, kLowerLip, 0.5 * (s.segments[1].target[kLowerLip] + p.target[kLowerLip]), 0.0, centre);
+    const double opening =
+        Crossing(s, kLowerLip, 0.5 * (p.target[kLowerLip] + s.segments[3].target[kLowerLip]), centre, 2.0);
+    EXPECT_NEAR(closing, p.gestural_start_s, 0.004) << "seed " << seed;
+    EXPECT_NEAR(opening, p.gestural_end_s, 0.004) << "seed " << seed;
+  }
+}
+
+// At every gestural boundary the trajectory is midway between the outgoing
+// and the incoming targets, on every parameter they differ on, except where a
+// gesture is too short to get there (a segment squeezed to near the minimum
+// gestural duration by its neighbours' lags) or where one of the two leaves
+// the parameter to its neighbours (a low weight): these are left out.
+TEST(BuildUtterance, TrajectoryIsMidwayAtTheGesturalBoundaries) {
+  const SpeakerModel speaker = SpeakerModel::Default();
+  const LagModel lags = LagModel::Default();
+  UtteranceOptions options;
+  Rng rng(5);
+  int pairs = 0, midway = 0;
+  for (int u = 0; u < 100; ++u) {
+    const UtteranceScript s =
+        BuildUtterance(GeneratePhoneString(&rng, options), speaker, lags, 7, 1000 + u, "t", 0.0, options);
+    for (size_t i = 1; i < s.segments.size(); ++i) {
+      const ScriptSegment& a = s.segments[i - 1];
+      const ScriptSegment& b = s.segments[i];
+      const SpeechVector at = s.SpeechAt(b.gestural_start_s);
+      for (int k = 0; k < kNumSpeechParams; ++k) {
+        EXPECT_LE(b.plateau_start_s[k] - b.gestural_start_s, 3 * b.tau_s + 1e-12);
+        EXPECT_GE(a.plateau_end_s[k] - a.gestural_end_s, -3 * a.tau_s - 1e-12);
+        const double diff = b.target[k] - a.target[k];
+        const double shortest = std::min(a.gestural_end_s - a.gestural_start_s, b.gestural_end_s - b.gestural_start_s);
+        const double weakest = std::min(a.weight[k], b.weight[k]);
+        if (std::abs(diff) < 0.2 || shortest < 0.05 || weakest < 0.25) continue;
+        ++pairs;
+        if (std::abs(at[k] - 0.5 * (a.target[k] + b.target[k])) <= 0.01 * std::abs(diff)) ++midway;
+      }
+    }
+  }
+  EXPECT_GE(midway, 0.97 * pairs) << midway << " of " << pairs;
 }
 
 TEST(BuildUtterance, ContextsShareTheirLag) {
