@@ -18,12 +18,14 @@
 //   facework synth corpus /tmp/corpus
 //   bench_phasing_eval [--corpus /tmp/corpus] [--threads 2] [--out /tmp/phasing_eval]
 //                      [--iterations 3] [--keep-smile] [--mdl-factor 1] [--shrinkage 3]
-//                      [--window 0] [--align-with-triphones] [--only-default] [--measured]
+//                      [--window 0] [--align-with static-phones|phones|triphones] [--static-states 3]
+//                      [--only-default] [--measured]
 //                      [--hsmm (step 1 aligns with the state durations)] [--bead-model model.json]
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <limits>
 #include <map>
 #include <optional>
@@ -57,7 +59,8 @@ struct Args : CorpusBenchArgs {
   double mdl_factor = 1.0;
   double shrinkage = 3.0;
   int window = 0;
-  bool align_with_phones = true;
+  AlignmentModels align_with = AlignmentModels::kStaticPhones;
+  int static_states = 3;
   bool only_default = false;
   fs::path bead_model;  // an articulatory model (model.json) for RMSE in mm
   bool hsmm = false;     // step 1 aligns with the state durations (HSMM)
@@ -80,8 +83,19 @@ Args ParseArgs(int argc, char** argv) {
       args.mdl_factor = std::stod(next());
     } else if (a == "--window") {
       args.window = std::stoi(next());
-    } else if (a == "--align-with-triphones") {
-      args.align_with_phones = false;
+    } else if (a == "--align-with") {
+      const std::string v = next();
+      if (v == "phones") {
+        args.align_with = AlignmentModels::kPhones;
+      } else if (v == "triphones") {
+        args.align_with = AlignmentModels::kTriphones;
+      } else if (v == "static-phones") {
+        args.align_with = AlignmentModels::kStaticPhones;
+      } else {
+        return false;
+      }
+    } else if (a == "--static-states") {
+      args.static_states = std::stoi(next());
     } else if (a == "--only-default") {
       args.only_default = true;
     } else if (a == "--bead-model") {
@@ -385,7 +399,8 @@ int Run(int argc, char** argv) {
   base.convergence_threshold = 0;  // run every iteration, report the changes
   base.frame_period_s = period_s;
   base.boundary_window_frames = args.window;
-  base.align_with_phones = args.align_with_phones;
+  base.align_with = args.align_with;
+  base.static_alignment_states = args.static_states;
   base.alignment_mode = args.hsmm ? AlignmentMode::kFreeWithDurations : AlignmentMode::kFree;
   std::printf("options: 3 states, min 1 frame/state and %d frames/segment (alignment, training, synthesis), "
               "tying MDL factor %.2f, shrinkage k = %.1f, %d phasing iterations, %d threads\n",
@@ -455,28 +470,46 @@ int Run(int argc, char** argv) {
       }
       return PredictGesturalSegments(u.data.id, segments, {}, period_s, base.min_segment_frames);
     };
+    // Test RMSE of a model set synthesising from segments(i) (phone labels).
+    auto test_rmse = [&](const PhasedModels& models,
+                         const std::function<std::vector<LabelledSegment>(size_t)>& segments_of) {
+      double total = 0;
+      int64_t count = 0;
+      for (size_t i = 0; i < corpus.test.size(); ++i) {
+        std::vector<LabelledSegment> segments = segments_of(i);
+        if (models.context_dependent) segments = WithTriphoneContext(segments);
+        const SynthesisResult r = Synthesize(segments, models.set, CentralPhoneLookup(models.set), DeltaWindows(),
+                                             corpus.test[i].time_base, corpus.channels);
+        std::vector<double> sse;
+        count += AddSquaredErrors(corpus.test[i].data, r.parameters, &sse) * static_cast<int64_t>(sse.size());
+        for (double v : sse) total += v;
+      }
+      return std::sqrt(total / static_cast<double>(count));
+    };
+    std::vector<std::vector<LabelledSegment>> test_segments;
+    for (const CorpusUtterance& u : corpus.test) test_segments.push_back(true_segments(u));
+    const auto truth = [&](size_t i) { return test_segments[i]; };
     for (const bool cd : {false, true}) {
       std::vector<TrainingUtterance> oracle_train = train;
       for (size_t i = 0; i < oracle_train.size(); ++i) oracle_train[i].segments = true_segments(corpus.train[i]);
       PhasingTrainingOptions options = base;
       options.context_dependent = cd;
       PhasedModels oracle = TrainOnBoundaries(oracle_train, options);
-      std::vector<std::vector<LabelledSegment>> test_segments;
-      for (const CorpusUtterance& u : corpus.test) test_segments.push_back(true_segments(u));
       AddModelsForLabels(test_segments, &oracle);
-      double total = 0;
-      int64_t count = 0;
-      for (size_t i = 0; i < corpus.test.size(); ++i) {
-        std::vector<LabelledSegment> segments = test_segments[i];
-        if (cd) segments = WithTriphoneContext(segments);
-        const SynthesisResult r = Synthesize(segments, oracle.set, CentralPhoneLookup(oracle.set), DeltaWindows(),
-                                             corpus.test[i].time_base, corpus.channels);
-        std::vector<double> sse;
-        count += AddSquaredErrors(corpus.test[i].data, r.parameters, &sse) * static_cast<int64_t>(sse.size());
-        for (double v : sse) total += v;
-      }
       std::printf("\noracle %s: trained on and synthesised from the true gestural boundaries: test RMSE %.5f\n",
-                  cd ? "CD" : "CI", std::sqrt(total / static_cast<double>(count)));
+                  cd ? "CD" : "CI", test_rmse(oracle, truth));
+      // Where the default run loses against the oracle: its models with the
+      // true boundaries, and the oracle's models with its predicted ones.
+      if (!cd) continue;
+      PhasedModels phased = results.front().models;
+      AddModelsForLabels(test_segments, &phased);
+      const auto predicted = [&](size_t i) {
+        return PhasedSegments(corpus.test[i].data.id, corpus.test[i].data.segments, phased.phasing, true, period_s,
+                              base.min_segment_frames);
+      };
+      std::printf("  %s models, true boundaries: %.5f; oracle models, %s's predicted boundaries: %.5f\n",
+                  runs.front().name.c_str(), test_rmse(phased, truth), runs.front().name.c_str(),
+                  test_rmse(oracle, predicted));
     }
   }
 

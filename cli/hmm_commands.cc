@@ -54,6 +54,7 @@ struct HmmFlags {
   std::string set = "test";         // train, test or all
   std::string phone_set;
   std::string boundaries = "lags";  // lags or alignment
+  std::string align_with = "static-phones";  // phase: static-phones, phones or triphones
   bool phones = false;              // --ci
   bool keep_smile = false;
   bool no_phasing = false;
@@ -164,6 +165,15 @@ PhasingTrainingOptions LoopOptions(const HmmFlags& f, const LoadedCorpus& corpus
     options.boundaries = GesturalBoundaryMode::kAlignment;
   } else {
     throw Error(StrCat("--boundaries: expected lags or alignment, got ", Quote(f.boundaries)));
+  }
+  if (f.align_with == "static-phones") {
+    options.align_with = AlignmentModels::kStaticPhones;
+  } else if (f.align_with == "phones") {
+    options.align_with = AlignmentModels::kPhones;
+  } else if (f.align_with == "triphones") {
+    options.align_with = AlignmentModels::kTriphones;
+  } else {
+    throw Error(StrCat("--align-with: expected static-phones, phones or triphones, got ", Quote(f.align_with)));
   }
   return options;
 }
@@ -437,6 +447,9 @@ void AddHmmCommands(CLI::App* app) {
     c->add_option("--iterations", f->iterations, "Phasing iterations (default 3)")->check(CLI::Range(0, 100));
     c->add_option("--boundaries", f->boundaries,
                   "Gestural boundaries to retrain on: lags (acoustic + predicted lag, default) or alignment");
+    c->add_option("--align-with", f->align_with,
+                  "Models of the free alignment: static-phones (phone models on the static features, default), "
+                  "phones (the loop's phone models) or triphones");
     c->callback([f]() { RunPhase(*f); });
   }
   {

@@ -73,6 +73,32 @@ double TrainRmse(const std::vector<TrainingUtterance>& utterances, const PhasedM
   return std::sqrt(total / static_cast<double>(std::max<int64_t>(count, 1)));
 }
 
+// The utterances with only their static features (the first 1/num_windows
+// of the columns).
+std::vector<TrainingUtterance> StaticFeatures(std::vector<TrainingUtterance> utterances, int num_windows) {
+  for (TrainingUtterance& u : utterances) {
+    const Eigen::Index statics = u.features.cols() / num_windows;
+    FrameMatrix f = u.features.leftCols(statics);
+    u.features = std::move(f);
+  }
+  return utterances;
+}
+
+// AlignmentModels::kStaticPhones: phone models on the static features of the
+// utterances (regularised segments), HInit then HRest.
+HmmModelSet StaticPhoneModels(const std::vector<TrainingUtterance>& static_data,
+                              const PhasingTrainingOptions& options) {
+  HmmTrainingOptions t = options.training;
+  t.num_states = options.static_alignment_states;
+  t.on_iteration = nullptr;
+  HmmModelSet set;
+  t.max_iterations = options.init_iterations;
+  InitializeModels(static_data, {}, t, &set);
+  t.max_iterations = options.segmental_iterations;
+  ReestimateInSegments(static_data, t, &set);
+  return set;
+}
+
 }  // namespace
 
 void PhasingTrainingOptions::Check() const {
@@ -86,6 +112,9 @@ void PhasingTrainingOptions::Check() const {
   if (segmental_iterations < 1) fail(StrCat("segmental_iterations must be >= 1, got ", segmental_iterations));
   if (embedded_iterations < 1) fail(StrCat("embedded_iterations must be >= 1, got ", embedded_iterations));
   if (context_dependent && questions.empty()) fail("context-dependent models need questions");
+  if (static_alignment_states < 1) {
+    fail(StrCat("static_alignment_states must be >= 1, got ", static_alignment_states));
+  }
   if (min_segment_frames < training.num_states) {
     fail(StrCat("min_segment_frames must be >= num_states (", training.num_states, "), got ", min_segment_frames));
   }
@@ -169,16 +198,31 @@ PhasingTrainingResult TrainPhasingModel(const std::vector<TrainingUtterance>& ut
 
   AlignmentOptions alignment = options.alignment;
   alignment.num_threads = options.training.num_threads;
+  // The boundaries the current models were trained on.
+  std::vector<TrainingUtterance> current = base;
   for (int iteration = 1; iteration <= options.max_iterations; ++iteration) {
     t0 = Now();
-    // 1. Unconstrained alignment with the current models.
-    const bool with_phones = !options.context_dependent || options.align_with_phones;
+    // 1. Unconstrained alignment with the current models (or models of
+    // the current boundaries).
+    const AlignmentModels with = options.context_dependent || options.align_with != AlignmentModels::kTriphones
+                                     ? options.align_with
+                                     : AlignmentModels::kPhones;
     std::vector<TrainingUtterance> model_labelled = base;
     for (TrainingUtterance& u : model_labelled) {
-      if (!with_phones) u.segments = TriphoneSegments(u.segments);
+      if (with == AlignmentModels::kTriphones) u.segments = TriphoneSegments(u.segments);
+    }
+    HmmModelSet static_set;
+    if (with == AlignmentModels::kStaticPhones) {
+      const int windows = options.windows.num_windows();
+      static_set = StaticPhoneModels(
+          StaticFeatures(Regularised(current, options.min_segment_frames, options.frame_period_s, nullptr), windows),
+          options);
+      model_labelled = StaticFeatures(std::move(model_labelled), windows);
     }
     std::optional<HmmEvaluator> evaluator;
-    evaluator.emplace(with_phones ? models.phone_set : models.set);
+    evaluator.emplace(with == AlignmentModels::kStaticPhones ? static_set
+                      : with == AlignmentModels::kTriphones  ? models.set
+                                                             : models.phone_set);
     const AlignmentBatch batch = AlignUtterances(*evaluator, model_labelled, options.alignment_mode, alignment);
     evaluator.reset();
     for (const std::string& w : batch.warnings) result.warnings.push_back(StrCat("iteration ", iteration, ": ", w));
@@ -209,6 +253,7 @@ PhasingTrainingResult TrainPhasingModel(const std::vector<TrainingUtterance>& ut
       }
     }
     models = TrainOnBoundaries(gestural, train_options, &ignored);
+    current = std::move(gestural);
     models.phasing = std::move(phasing);
     // 4. Convergence of the phased synthesis error.
     PhasingIteration it;

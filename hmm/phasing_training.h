@@ -74,6 +74,27 @@ enum class GesturalBoundaryMode {
   kPredictedLags,  // acoustic boundaries + the phasing model's lags, repaired
 };
 
+// The models the unconstrained alignment of step 1 uses. The lags are per
+// triphone context whichever it is, and the retrained and synthesising models
+// are those of the loop (tied triphones or phones).
+enum class AlignmentModels {
+  // The phone models trained on the same boundaries (the first stage of a
+  // context-dependent set). Tied triphones absorb the anticipation into their
+  // contexts and barely move from the boundaries they were trained on;
+  // phones cannot, and do move (docs/RESULTS.md, "Phasing model").
+  kPhones,
+  // The loop's own models (tied triphones for a context-dependent set).
+  kTriphones,
+  // Separate phone models on the static features only, with
+  // static_alignment_states states, trained (HInit, HRest) on the same
+  // boundaries (the default). Without dynamic features a model cannot learn
+  // the start of the next movement in its last state (the direction of a
+  // movement is in the deltas), so a boundary goes where the frames'
+  // likelihood passes from one phone's targets to the next one's, about
+  // midway in the movement, where the movement's boundary is.
+  kStaticPhones,
+};
+
 // What synthesis with the phasing model needs.
 struct PhasedModels {
   HmmModelSet set;
@@ -126,14 +147,10 @@ struct PhasingTrainingOptions {
   // boundaries are imposed), W > 0 lets them move by up to W frames, < 0
   // frees them.
   int boundary_window_frames = 0;
-  // Context-dependent loops only: find the gestural boundaries (step 1) by
-  // aligning the phone models trained on the same boundaries (true, the
-  // default) instead of the tied triphones (see docs/RESULTS.md, "Phasing
-  // model": triphones absorb the anticipation into their contexts and barely
-  // move from the acoustic boundaries; phones cannot, and do move). The lags
-  // are per triphone context either way, and the retrained and synthesising
-  // models are the tied triphones.
-  bool align_with_phones = true;
+  // The models step 1 aligns with (AlignmentModels); for kStaticPhones,
+  // their number of states (>= 1).
+  AlignmentModels align_with = AlignmentModels::kStaticPhones;
+  int static_alignment_states = 3;
   // Minimum durations of the unconstrained alignment.
   AlignmentOptions alignment;
   // Step 1's alignment: kFree (Viterbi on the HMMs' own transitions, the

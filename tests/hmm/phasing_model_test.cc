@@ -217,11 +217,10 @@ PhasingTrainingOptions SmallLoopOptions() {
 
 TEST(TrainPhasingModel, RecoversKnownLags) {
   // The loop moves the boundaries most of the way to the true gestural ones
-  // and then stops: the model of the outgoing phone keeps a little of the
-  // incoming gesture in its last state, a fixed point of align/retrain
-  // (b: about -40 of -60 ms, o: about -20 of -40 ms, by iteration 2; see
-  // docs/RESULTS.md, "Phasing model"). Checked: the order and signs, most
-  // of the size, and that nothing moves where there is no lag.
+  // and then stops short, a fixed point of align/retrain (with the default
+  // static-phone alignment b: about -50 of -60 ms, o: about -29 of -40 ms;
+  // see docs/RESULTS.md, "Phasing model"). Checked: the order and signs,
+  // most of the size, and that nothing moves where there is no lag.
   const std::vector<TrainingUtterance> corpus = PhasedCorpus(40, 7);
   PhasingTrainingOptions options = SmallLoopOptions();
   options.max_iterations = 3;
@@ -241,6 +240,32 @@ TEST(TrainPhasingModel, RecoversKnownLags) {
   // and the loop has converged: the last change is below 1 %.
   EXPECT_LT(result.iterations.back().train_rmse, 0.5 * result.iterations.front().train_rmse);
   EXPECT_LT(result.iterations.back().relative_change, 0.01);
+}
+
+// Static-feature phone models do not keep the next gesture in their last
+// state, so their alignment goes further towards the true lags than the
+// loop's own phone models (with deltas) do.
+TEST(TrainPhasingModel, StaticPhoneAlignmentGetsCloserToTheLags) {
+  const std::vector<TrainingUtterance> corpus = PhasedCorpus(40, 7);
+  PhasingTrainingOptions options = SmallLoopOptions();
+  options.max_iterations = 3;
+  const auto internal = UtterancePosition::kInternal;
+  std::map<AlignmentModels, std::pair<double, double>> lags;  // b, o
+  for (const AlignmentModels with : {AlignmentModels::kPhones, AlignmentModels::kStaticPhones}) {
+    options.align_with = with;
+    const PhasingModel phasing = TrainPhasingModel(corpus, options).models.phasing;
+    lags[with] = {phasing.LagMs("b", internal), phasing.LagMs("o", internal)};
+    if (with == AlignmentModels::kStaticPhones) {
+      EXPECT_NEAR(phasing.LagMs("a", internal), 0.0, 5.0);
+      EXPECT_NEAR(phasing.LagMs("i", internal), 0.0, 5.0);
+    }
+  }
+  // Measured: b -40 / -50 ms of -60, o -19 / -29 ms of -40.
+  const auto [b_phones, o_phones] = lags[AlignmentModels::kPhones];
+  const auto [b_static, o_static] = lags[AlignmentModels::kStaticPhones];
+  EXPECT_LT(std::abs(b_static + 60), std::abs(b_phones + 60) - 5) << b_static << " vs " << b_phones;
+  EXPECT_LT(std::abs(o_static + 40), std::abs(o_phones + 40) - 5) << o_static << " vs " << o_phones;
+  EXPECT_LT(b_static, o_static - 10);
 }
 
 TEST(TrainPhasingModel, TooShortUtterance) {
