@@ -452,24 +452,27 @@ int Run(int argc, char** argv) {
   }
   WriteCsv(args.out / "figure3_rmse.csv", figure3);
 
+  // The generator's true gestural segments of an utterance, regularised.
+  auto true_segments = [&](const CorpusUtterance& u) {
+    std::vector<double> b = u.gestural_s;
+    for (double& x : b) x = std::clamp(x, u.acoustic_s.front(), u.acoustic_s.back());
+    std::vector<std::string> labels;
+    for (const LabelledSegment& s : u.data.segments) labels.push_back(s.label);
+    std::vector<LabelledSegment> segments = SegmentsFromBoundaries(b, labels, u.time_base);
+    segments.front().begin_frame = 0;
+    segments.back().end_frame = u.data.num_frames();
+    for (size_t k = 1; k < segments.size(); ++k) {
+      segments[k].begin_frame = std::clamp<int64_t>(segments[k].begin_frame, 0, u.data.num_frames());
+      segments[k - 1].end_frame = segments[k].begin_frame;
+    }
+    return PredictGesturalSegments(u.data.id, segments, {}, period_s, base.min_segment_frames);
+  };
+
   // Oracle: CD models trained on the generator's true gestural boundaries
-  // (repaired to >= min_segment_frames) and synthesised from them: the best
-  // a perfect phasing model could do with these HMMs.
+  // (repaired to >= min_segment_frames) and synthesised from them: what these
+  // HMMs do with every occurrence's own boundaries, which a phasing model
+  // can only predict from the labels.
   {
-    auto true_segments = [&](const CorpusUtterance& u) {
-      std::vector<double> b = u.gestural_s;
-      for (double& x : b) x = std::clamp(x, u.acoustic_s.front(), u.acoustic_s.back());
-      std::vector<std::string> labels;
-      for (const LabelledSegment& s : u.data.segments) labels.push_back(s.label);
-      std::vector<LabelledSegment> segments = SegmentsFromBoundaries(b, labels, u.time_base);
-      segments.front().begin_frame = 0;
-      segments.back().end_frame = u.data.num_frames();
-      for (size_t k = 1; k < segments.size(); ++k) {
-        segments[k].begin_frame = std::clamp<int64_t>(segments[k].begin_frame, 0, u.data.num_frames());
-        segments[k - 1].end_frame = segments[k].begin_frame;
-      }
-      return PredictGesturalSegments(u.data.id, segments, {}, period_s, base.min_segment_frames);
-    };
     // Test RMSE of a model set synthesising from segments(i) (phone labels).
     auto test_rmse = [&](const PhasedModels& models,
                          const std::function<std::vector<LabelledSegment>(size_t)>& segments_of) {
@@ -511,6 +514,55 @@ int Run(int argc, char** argv) {
                   runs.front().name.c_str(), test_rmse(phased, truth), runs.front().name.c_str(),
                   test_rmse(oracle, predicted));
     }
+  }
+
+  // The aligner alone: static-feature phone models (as step 1 uses) trained
+  // on the true gestural boundaries, then a free alignment of the training
+  // utterances: where its boundaries fall against the true ones, per class
+  // of the incoming phone (what the loop would find at its fixed point if it
+  // started from the truth).
+  {
+    std::vector<TrainingUtterance> truth_static = train;
+    for (size_t i = 0; i < truth_static.size(); ++i) {
+      truth_static[i].segments = true_segments(corpus.train[i]);
+      const Eigen::Index statics = truth_static[i].features.cols() / DeltaWindows().num_windows();
+      FrameMatrix f = truth_static[i].features.leftCols(statics);
+      truth_static[i].features = std::move(f);
+    }
+    HmmTrainingOptions t = base.training;
+    t.num_states = base.static_alignment_states;
+    HmmModelSet set;
+    t.max_iterations = base.init_iterations;
+    InitializeModels(truth_static, {}, t, &set);
+    t.max_iterations = base.segmental_iterations;
+    ReestimateInSegments(truth_static, t, &set);
+    std::vector<TrainingUtterance> labelled = truth_static;
+    for (size_t i = 0; i < labelled.size(); ++i) labelled[i].segments = train[i].segments;
+    AlignmentOptions alignment = base.alignment;
+    alignment.num_threads = args.threads;
+    const HmmEvaluator evaluator(set);
+    const AlignmentBatch batch = AlignUtterances(evaluator, labelled, AlignmentMode::kFree, alignment);
+    std::map<std::string, std::pair<double, double>> sums;  // class: (sum of errors, sum of |errors|)
+    std::map<std::string, int> counts;
+    for (size_t i = 0; i < labelled.size(); ++i) {
+      if (!batch.alignments[i]) continue;
+      const std::vector<LabelledSegment>& aligned = batch.alignments[i]->segments;
+      const std::vector<LabelledSegment>& truth = truth_static[i].segments;
+      for (size_t k = 2; k + 1 < aligned.size(); ++k) {  // internal boundaries
+        const auto c = base.phone_classes.find(aligned[k].label);
+        const std::string cls = c == base.phone_classes.end() ? "?" : c->second;
+        const double e = 1e3 * period_s * static_cast<double>(aligned[k].begin_frame - truth[k].begin_frame);
+        sums[cls].first += e;
+        sums[cls].second += std::abs(e);
+        ++counts[cls];
+      }
+    }
+    std::printf("\naligner from the truth (static phone models trained on the true boundaries, free alignment), "
+                "internal onsets by incoming class: bias / MAE [ms]\n ");
+    for (const auto& [cls, n] : counts) {
+      std::printf(" %s %+.1f / %.1f;", cls.c_str(), sums[cls].first / n, sums[cls].second / n);
+    }
+    std::printf("\n");
   }
 
   // Determinism across thread counts: the CD loop, 1 iteration, 1 vs 2 threads.

@@ -138,6 +138,12 @@ TEST_F(HmmCli, BadInputIsOneLine) {
                                           (*dir_ / "m2").string());
   EXPECT_EQ(no_corpus.status, 1) << no_corpus.out;
   EXPECT_NE(no_corpus.out.find("corpus.json"), std::string::npos) << no_corpus.out;
+  const RunResult bad_aligner = RunFacework("phase " + (*dir_ / "corpus").string() + " --models " +
+                                            (*dir_ / "m3").string() + " --align-with tribones");
+  EXPECT_EQ(bad_aligner.status, 1) << bad_aligner.out;
+  EXPECT_NE(bad_aligner.out.find("--align-with: expected static-phones, phones or triphones, got \"tribones\""),
+            std::string::npos)
+      << bad_aligner.out;
 }
 
 }  // namespace
