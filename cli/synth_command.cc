@@ -60,6 +60,10 @@ void AddSynthCommands(CLI::App* app) {
   session->add_option("--size", s->size, "Frame size WIDTHxHEIGHT")->capture_default_str();
   session->add_option("--seed", s->synth.seed, "Random seed; the same seed gives the same session")->capture_default_str();
   session->add_option("--beads", s->synth.beads.num_beads, "Beads on the deforming face")->capture_default_str();
+  session->add_option("--rigid-beads", s->synth.beads.num_rigid,
+                      "Beads on the rigid part of the head (forehead, nose bridge, temples, then more of the "
+                      "forehead and the nose's sides)")
+      ->capture_default_str();
   session->add_option("--codec", s->synth.codec, "jpg (JPEG image sequence, lossy), png (lossless images), mjpg or ffv1 (AVI video)")
       ->capture_default_str();
   session->add_option("--board-poses", s->synth.board_poses, "Calibration board views")->capture_default_str();

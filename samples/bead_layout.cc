@@ -195,7 +195,7 @@ void BeadLayoutOptions::Check() const {
     throw Error(StrCat("bead layout: --beads must be in [10, 400], got ", num_beads));
   }
   if (num_rigid < 3 || num_rigid > 12) {
-    throw Error(StrCat("bead layout: rigid beads must be in [3, 12], got ", num_rigid));
+    throw Error(StrCat("bead layout: --rigid-beads must be in [3, 12], got ", num_rigid));
   }
   if (!(radius_m >= 0.0005 && radius_m <= 0.005)) {
     throw Error(StrCat("bead layout: bead radius must be in [0.5, 5] mm, got ", radius_m * 1000, " mm"));

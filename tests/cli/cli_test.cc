@@ -45,6 +45,10 @@ TEST(Cli, UserErrorsExitOneWithOneLine) {
   EXPECT_EQ(bad_size.status, 1);
   EXPECT_NE(bad_size.out.find("--size"), std::string::npos) << bad_size.out;
   EXPECT_FALSE(std::filesystem::exists("/tmp/facework_cli_never/session.json"));
+  const RunResult bad_rigid = RunFacework("synth session /tmp/facework_cli_never --rigid-beads 13");
+  EXPECT_EQ(bad_rigid.status, 1);
+  EXPECT_NE(bad_rigid.out.find("--rigid-beads must be in [3, 12], got 13"), std::string::npos) << bad_rigid.out;
+  EXPECT_FALSE(std::filesystem::exists("/tmp/facework_cli_never/session.json"));
 }
 
 TEST(Cli, CheckNamesTheBadField) {
