@@ -55,8 +55,9 @@ double Dominance(double start_s, double end_s, double tau_s, double t) {
   return u > 6.0 ? 0.0 : std::exp(-u * u);
 }
 
-// Parameter k at time t from the segments first..last (the others are too far
-// to matter at t: see PlacePlateaus).
+// Parameter k at time t from the segments first..last only (PlacePlateaus
+// takes the 5 segments on either side of a boundary: farther ones weigh
+// little there, and the result is checked on the full sum in the tests).
 double SpeechAt(const std::vector<ScriptSegment>& s, size_t first, size_t last, int k, double t) {
   double numerator = 0, denominator = 0;
   for (size_t j = first; j <= last; ++j) {
@@ -88,8 +89,8 @@ void PlacePlateaus(std::vector<ScriptSegment>* segments) {
   }
   s.front().plateau_start_s.fill(-inf);
   s.back().plateau_end_s.fill(inf);
-  constexpr size_t kReach = 5;          // segments either side that can matter
-  constexpr double kVisible = 0.05;     // target difference worth a midway
+  constexpr size_t kReach = 5;       // segments either side that count
+  constexpr double kVisible = 0.05;  // target difference worth a midway
   constexpr int kSweeps = 3, kBisections = 30;
   for (int k = 0; k < kNumSpeechParams; ++k) {
     for (int sweep = 0; sweep < kSweeps; ++sweep) {
