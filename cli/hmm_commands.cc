@@ -295,7 +295,8 @@ void RunPhase(const HmmFlags& f) {
                   it.mean_abs_delay_ms, ",", it.seconds, "\n");
   }
   WriteFileAtomically(fs::path(f.models) / "phasing_iterations.csv", csv);
-  Say(f.common, StrCat("phase: ", train.size(), " utterances, ", result.iterations.size() - 1, " iterations",
+  Say(f.common, StrCat("phase: ", train.size(), " utterances, ", result.iterations.size() - 1,
+                       result.iterations.size() == 2 ? " iteration" : " iterations",
                        result.converged ? " (converged)" : "", " in ", FormatDouble(std::round(result.seconds * 100) / 100),
                        " s -> ", f.models));
 }
