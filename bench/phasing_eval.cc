@@ -522,32 +522,17 @@ int Run(int argc, char** argv) {
   // of the incoming phone (what the loop would find at its fixed point if it
   // started from the truth).
   {
-    std::vector<TrainingUtterance> truth_static = train;
-    for (size_t i = 0; i < truth_static.size(); ++i) {
-      truth_static[i].segments = true_segments(corpus.train[i]);
-      const Eigen::Index statics = truth_static[i].features.cols() / DeltaWindows().num_windows();
-      FrameMatrix f = truth_static[i].features.leftCols(statics);
-      truth_static[i].features = std::move(f);
-    }
-    HmmTrainingOptions t = base.training;
-    t.num_states = base.static_alignment_states;
-    HmmModelSet set;
-    t.max_iterations = base.init_iterations;
-    InitializeModels(truth_static, {}, t, &set);
-    t.max_iterations = base.segmental_iterations;
-    ReestimateInSegments(truth_static, t, &set);
-    std::vector<TrainingUtterance> labelled = truth_static;
-    for (size_t i = 0; i < labelled.size(); ++i) labelled[i].segments = train[i].segments;
-    AlignmentOptions alignment = base.alignment;
-    alignment.num_threads = args.threads;
-    const HmmEvaluator evaluator(set);
-    const AlignmentBatch batch = AlignUtterances(evaluator, labelled, AlignmentMode::kFree, alignment);
+    std::vector<TrainingUtterance> on_truth = train;
+    for (size_t i = 0; i < on_truth.size(); ++i) on_truth[i].segments = true_segments(corpus.train[i]);
+    PhasingTrainingOptions options = base;
+    options.training.num_threads = args.threads;
+    const AlignmentBatch batch = AlignWithStaticPhones(on_truth, train, options);
     std::map<std::string, std::pair<double, double>> sums;  // class: (sum of errors, sum of |errors|)
     std::map<std::string, int> counts;
-    for (size_t i = 0; i < labelled.size(); ++i) {
+    for (size_t i = 0; i < train.size(); ++i) {
       if (!batch.alignments[i]) continue;
       const std::vector<LabelledSegment>& aligned = batch.alignments[i]->segments;
-      const std::vector<LabelledSegment>& truth = truth_static[i].segments;
+      const std::vector<LabelledSegment>& truth = on_truth[i].segments;
       for (size_t k = 2; k + 1 < aligned.size(); ++k) {  // internal boundaries
         const auto c = base.phone_classes.find(aligned[k].label);
         const std::string cls = c == base.phone_classes.end() ? "?" : c->second;

@@ -2,7 +2,6 @@
 
 #include <chrono>
 #include <cmath>
-#include <optional>
 #include <utility>
 
 #include "core/error.h"
@@ -211,20 +210,13 @@ PhasingTrainingResult TrainPhasingModel(const std::vector<TrainingUtterance>& ut
     for (TrainingUtterance& u : model_labelled) {
       if (with == AlignmentModels::kTriphones) u.segments = TriphoneSegments(u.segments);
     }
-    HmmModelSet static_set;
+    AlignmentBatch batch;
     if (with == AlignmentModels::kStaticPhones) {
-      const int windows = options.windows.num_windows();
-      static_set = StaticPhoneModels(
-          StaticFeatures(Regularised(current, options.min_segment_frames, options.frame_period_s, nullptr), windows),
-          options);
-      model_labelled = StaticFeatures(std::move(model_labelled), windows);
+      batch = AlignWithStaticPhones(current, model_labelled, options);
+    } else {
+      const HmmEvaluator evaluator(with == AlignmentModels::kTriphones ? models.set : models.phone_set);
+      batch = AlignUtterances(evaluator, model_labelled, options.alignment_mode, alignment);
     }
-    std::optional<HmmEvaluator> evaluator;
-    evaluator.emplace(with == AlignmentModels::kStaticPhones ? static_set
-                      : with == AlignmentModels::kTriphones  ? models.set
-                                                             : models.phone_set);
-    const AlignmentBatch batch = AlignUtterances(*evaluator, model_labelled, options.alignment_mode, alignment);
-    evaluator.reset();
     for (const std::string& w : batch.warnings) result.warnings.push_back(StrCat("iteration ", iteration, ": ", w));
     // 2. Lags from the delays aligned - acoustic, keyed by triphone context.
     std::vector<PhasingObservation> observations;
@@ -282,6 +274,20 @@ PhasingTrainingResult TrainPhasingModel(const std::vector<TrainingUtterance>& ut
   result.models = std::move(models);
   result.seconds = Now() - start;
   return result;
+}
+
+AlignmentBatch AlignWithStaticPhones(const std::vector<TrainingUtterance>& trained_on,
+                                     const std::vector<TrainingUtterance>& to_align,
+                                     const PhasingTrainingOptions& options) {
+  options.Check();
+  const int windows = options.windows.num_windows();
+  const HmmModelSet set = StaticPhoneModels(
+      StaticFeatures(Regularised(trained_on, options.min_segment_frames, options.frame_period_s, nullptr), windows),
+      options);
+  AlignmentOptions alignment = options.alignment;
+  alignment.num_threads = options.training.num_threads;
+  const HmmEvaluator evaluator(set);
+  return AlignUtterances(evaluator, StaticFeatures(to_align, windows), options.alignment_mode, alignment);
 }
 
 int AddModelsForLabels(const std::vector<std::vector<LabelledSegment>>& label_sequences, PhasedModels* models) {

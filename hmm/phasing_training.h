@@ -191,6 +191,19 @@ PhasedModels TrainOnBoundaries(const std::vector<TrainingUtterance>& utterances,
 PhasingTrainingResult TrainPhasingModel(const std::vector<TrainingUtterance>& utterances,
                                         const PhasingTrainingOptions& options);
 
+// The free alignment of the loop's step 1 with AlignmentModels::kStaticPhones:
+// phone models with options.static_alignment_states states on the static
+// features (the first 1 / options.windows.num_windows() of the columns),
+// trained (HInit, HRest) on the segments of `trained_on` (phone labels,
+// regularised to options.min_segment_frames; too-short utterances skipped),
+// then every utterance of `to_align` (phone labels) aligned with its free
+// boundaries (options.alignment, options.alignment_mode, threads from
+// options.training). For gestural tiers at the boundaries a phasing model
+// predicts (facework align). Throws facework::Error as the training does.
+AlignmentBatch AlignWithStaticPhones(const std::vector<TrainingUtterance>& trained_on,
+                                     const std::vector<TrainingUtterance>& to_align,
+                                     const PhasingTrainingOptions& options);
+
 // Gives models->set a model for every triphone of the label sequences that it
 // lacks (from the trees; context-dependent sets only), so that
 // SynthesizePhased() finds the context-dependent states of unseen triphones.
