@@ -198,8 +198,10 @@ PhasingTrainingResult TrainPhasingModel(const std::vector<TrainingUtterance>& ut
 // regularised to options.min_segment_frames; too-short utterances skipped),
 // then every utterance of `to_align` (phone labels) aligned with its free
 // boundaries (options.alignment, options.alignment_mode, threads from
-// options.training). For gestural tiers at the boundaries a phasing model
-// predicts (facework align). Throws facework::Error as the training does.
+// options.training). Its mean delay per phone is less biased than the
+// phone or triphone models', its boundary per occurrence noisier
+// (docs/RESULTS.md, Phasing model, session 7). Throws facework::Error as the
+// training does.
 AlignmentBatch AlignWithStaticPhones(const std::vector<TrainingUtterance>& trained_on,
                                      const std::vector<TrainingUtterance>& to_align,
                                      const PhasingTrainingOptions& options);
