@@ -84,16 +84,9 @@ Args ParseArgs(int argc, char** argv) {
     } else if (a == "--window") {
       args.window = std::stoi(next());
     } else if (a == "--align-with") {
-      const std::string v = next();
-      if (v == "phones") {
-        args.align_with = AlignmentModels::kPhones;
-      } else if (v == "triphones") {
-        args.align_with = AlignmentModels::kTriphones;
-      } else if (v == "static-phones") {
-        args.align_with = AlignmentModels::kStaticPhones;
-      } else {
-        return false;
-      }
+      const std::optional<AlignmentModels> with = ParseAlignmentModels(next());
+      if (!with) return false;
+      args.align_with = *with;
     } else if (a == "--static-states") {
       args.static_states = std::stoi(next());
     } else if (a == "--only-default") {

@@ -166,15 +166,11 @@ PhasingTrainingOptions LoopOptions(const HmmFlags& f, const LoadedCorpus& corpus
   } else {
     throw Error(StrCat("--boundaries: expected lags or alignment, got ", Quote(f.boundaries)));
   }
-  if (f.align_with == "static-phones") {
-    options.align_with = AlignmentModels::kStaticPhones;
-  } else if (f.align_with == "phones") {
-    options.align_with = AlignmentModels::kPhones;
-  } else if (f.align_with == "triphones") {
-    options.align_with = AlignmentModels::kTriphones;
-  } else {
+  const std::optional<AlignmentModels> align_with = ParseAlignmentModels(f.align_with);
+  if (!align_with) {
     throw Error(StrCat("--align-with: expected static-phones, phones or triphones, got ", Quote(f.align_with)));
   }
+  options.align_with = *align_with;
   return options;
 }
 

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <optional>
 #include <utility>
 
 #include "core/error.h"
@@ -99,6 +100,13 @@ HmmModelSet StaticPhoneModels(const std::vector<TrainingUtterance>& static_data,
 }
 
 }  // namespace
+
+std::optional<AlignmentModels> ParseAlignmentModels(std::string_view name) {
+  if (name == "static-phones") return AlignmentModels::kStaticPhones;
+  if (name == "phones") return AlignmentModels::kPhones;
+  if (name == "triphones") return AlignmentModels::kTriphones;
+  return std::nullopt;
+}
 
 void PhasingTrainingOptions::Check() const {
   training.Check();
@@ -206,16 +214,15 @@ PhasingTrainingResult TrainPhasingModel(const std::vector<TrainingUtterance>& ut
     const AlignmentModels with = options.context_dependent || options.align_with != AlignmentModels::kTriphones
                                      ? options.align_with
                                      : AlignmentModels::kPhones;
-    std::vector<TrainingUtterance> model_labelled = base;
-    for (TrainingUtterance& u : model_labelled) {
-      if (with == AlignmentModels::kTriphones) u.segments = TriphoneSegments(u.segments);
-    }
     AlignmentBatch batch;
     if (with == AlignmentModels::kStaticPhones) {
-      batch = AlignWithStaticPhones(current, model_labelled, options);
+      batch = AlignWithStaticPhones(current, base, options);
+    } else if (with == AlignmentModels::kTriphones) {
+      std::vector<TrainingUtterance> triphone_labelled = base;
+      for (TrainingUtterance& u : triphone_labelled) u.segments = TriphoneSegments(u.segments);
+      batch = AlignUtterances(HmmEvaluator(models.set), triphone_labelled, options.alignment_mode, alignment);
     } else {
-      const HmmEvaluator evaluator(with == AlignmentModels::kTriphones ? models.set : models.phone_set);
-      batch = AlignUtterances(evaluator, model_labelled, options.alignment_mode, alignment);
+      batch = AlignUtterances(HmmEvaluator(models.phone_set), base, options.alignment_mode, alignment);
     }
     for (const std::string& w : batch.warnings) result.warnings.push_back(StrCat("iteration ", iteration, ": ", w));
     // 2. Lags from the delays aligned - acoustic, keyed by triphone context.

@@ -3,7 +3,9 @@
 
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "core/time_base.h"
@@ -94,6 +96,10 @@ enum class AlignmentModels {
   // midway in the movement, where the movement's boundary is.
   kStaticPhones,
 };
+
+// "static-phones", "phones" or "triphones" (the CLI's and the benches'
+// spelling); nullopt for anything else.
+std::optional<AlignmentModels> ParseAlignmentModels(std::string_view name);
 
 // What synthesis with the phasing model needs.
 struct PhasedModels {

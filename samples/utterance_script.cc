@@ -55,9 +55,9 @@ double Dominance(double start_s, double end_s, double tau_s, double t) {
   return u > 6.0 ? 0.0 : std::exp(-u * u);
 }
 
-// Parameter k at time t from the segments first..last only (PlacePlateaus
-// takes the 5 segments on either side of a boundary: farther ones weigh
-// little there, and the result is checked on the full sum in the tests).
+// Parameter k at time t from the segments first..last (UtteranceScript::
+// SpeechAt takes them all; PlacePlateaus the 5 on either side of a boundary,
+// as farther ones weigh little there, and the tests check the full sum).
 double SpeechAt(const std::vector<ScriptSegment>& s, size_t first, size_t last, int k, double t) {
   double numerator = 0, denominator = 0;
   for (size_t j = first; j <= last; ++j) {
@@ -374,16 +374,8 @@ UtteranceScript BuildUtterance(const std::vector<std::string>& phones, const Spe
 }
 
 SpeechVector UtteranceScript::SpeechAt(double t) const {
-  SpeechVector numerator{}, denominator{};
-  for (const ScriptSegment& s : segments) {
-    for (int k = 0; k < kNumSpeechParams; ++k) {
-      const double d = s.weight[k] * Dominance(s.plateau_start_s[k], s.plateau_end_s[k], s.tau_s, t);
-      numerator[k] += d * s.target[k];
-      denominator[k] += d;
-    }
-  }
   SpeechVector out{};
-  for (int k = 0; k < kNumSpeechParams; ++k) out[k] = numerator[k] / denominator[k];
+  for (int k = 0; k < kNumSpeechParams; ++k) out[k] = facework::SpeechAt(segments, 0, segments.size() - 1, k, t);
   return out;
 }
 
