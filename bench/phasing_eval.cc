@@ -12,7 +12,10 @@
 //     (ground_truth/boundaries.csv), over models seen >= 10 times;
 //   - the mean gestural - acoustic duration change by position and phone
 //     class (Figure 4) against the generator's (ground_truth/gestural);
-//   - the time of the full CD loop (3 iterations).
+//   - the time of the full CD loop (3 iterations);
+//   - the oracle (CD models trained on and synthesised from the true
+//     gestural boundaries) and the loop's ceiling (lags estimated from the
+//     true boundaries, models retrained on them).
 // Writes CSV files and PNG plots (OpenCV) to --out.
 //
 //   facework synth corpus /tmp/corpus
@@ -485,6 +488,18 @@ int Run(int argc, char** argv) {
     std::vector<std::vector<LabelledSegment>> test_segments;
     for (const CorpusUtterance& u : corpus.test) test_segments.push_back(true_segments(u));
     const auto truth = [&](size_t i) { return test_segments[i]; };
+    // Mean |predicted - true| of the test utterances' internal boundaries [ms].
+    auto boundary_mae = [&](const std::function<std::vector<LabelledSegment>(size_t)>& segments_of) {
+      double sum = 0;
+      int64_t count = 0;
+      for (size_t i = 0; i < corpus.test.size(); ++i) {
+        const std::vector<LabelledSegment> p = segments_of(i);
+        for (size_t k = 1; k < p.size(); ++k, ++count) {
+          sum += 1e3 * period_s * std::abs(static_cast<double>(p[k].begin_frame - test_segments[i][k].begin_frame));
+        }
+      }
+      return sum / static_cast<double>(std::max<int64_t>(count, 1));
+    };
     for (const bool cd : {false, true}) {
       std::vector<TrainingUtterance> oracle_train = train;
       for (size_t i = 0; i < oracle_train.size(); ++i) oracle_train[i].segments = true_segments(corpus.train[i]);
@@ -506,6 +521,34 @@ int Run(int argc, char** argv) {
       std::printf("  %s models, true boundaries: %.5f; oracle models, %s's predicted boundaries: %.5f\n",
                   runs.front().name.c_str(), test_rmse(phased, truth), runs.front().name.c_str(),
                   test_rmse(oracle, predicted));
+      // The loop's ceiling: a phasing model estimated (same estimator,
+      // back-off and shrinkage) from the true gestural boundaries instead of
+      // an alignment, the CD models retrained on acoustic + its lags, and
+      // synthesised from its predictions: what a perfect aligner would give.
+      std::vector<PhasingObservation> observations;
+      for (size_t i = 0; i < train.size(); ++i) {
+        const std::vector<PhasingObservation> o =
+            OnsetDelays(train[i].id, train[i].segments, oracle_train[i].segments, period_s);
+        observations.insert(observations.end(), o.begin(), o.end());
+      }
+      const PhasingModel from_truth = PhasingModel::Estimate(observations, classes, base.phasing);
+      std::vector<TrainingUtterance> ceiling_train = train;
+      for (size_t i = 0; i < ceiling_train.size(); ++i) {
+        ceiling_train[i].segments =
+            PhasedSegments(train[i].id, train[i].segments, from_truth, true, period_s, base.min_segment_frames);
+      }
+      PhasedModels ceiling = TrainOnBoundaries(ceiling_train, options);
+      ceiling.phasing = from_truth;
+      AddModelsForLabels(test_segments, &ceiling);
+      const auto ceiling_predicted = [&](size_t i) {
+        return PhasedSegments(corpus.test[i].data.id, corpus.test[i].data.segments, from_truth, true, period_s,
+                              base.min_segment_frames);
+      };
+      std::printf("  lags estimated from the true boundaries (a perfect aligner): test boundaries MAE %.1f ms "
+                  "(%s: %.1f ms); models retrained on them, test RMSE %.5f (true boundaries %.5f); oracle models "
+                  "%.5f\n",
+                  boundary_mae(ceiling_predicted), runs.front().name.c_str(), boundary_mae(predicted),
+                  test_rmse(ceiling, ceiling_predicted), test_rmse(ceiling, truth), test_rmse(oracle, ceiling_predicted));
     }
   }
 
