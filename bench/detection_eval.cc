@@ -357,6 +357,10 @@ int main(int argc, char** argv) {
       cameras.push_back(views);
     }
     Score ours, ours_roi, blob_default, blob_tuned, ours_fit;
+    // ours + disc fit, then the sub-pixel phase correction tracking applies,
+    // estimated per camera from these frames' detections (no ground truth).
+    Score ours_fit_phase;
+    ErrorClasses classes_fit_phase;
     Score ours_face, ours_roi_face, blob_default_face, blob_tuned_face;  // under the renderer's fraction alone
     Score ours_cold, ours_roi_cold;                                      // timing only: frames cold in memory
     double window_px_per_frame = 0.0;                                    // ROI windows' area, before merging
@@ -514,6 +518,18 @@ int main(int argc, char** argv) {
         link(f);
       }
       window_px_per_frame += static_cast<double>(window_px) / std::max<int64_t>(1, roi_frames);
+      // Per palette colour, as TrackSession estimates it.
+      std::vector<SubpixelPhaseHistogram> phases(session.palette.size(),
+                                                 SubpixelPhaseHistogram(tracking_options.subpixel_phase));
+      for (const std::vector<BeadDetection>& frame : fit_found) {
+        for (const BeadDetection& d : frame) phases[d.colour].Add(d.centre_px);
+      }
+      std::vector<SubpixelPhaseCorrection> corrections;
+      for (const SubpixelPhaseHistogram& h : phases) corrections.push_back(h.Equalise());
+      std::vector<std::vector<BeadDetection>> phase_found = fit_found;
+      for (std::vector<BeadDetection>& frame : phase_found) {
+        for (BeadDetection& d : frame) d.centre_px = corrections[d.colour].Apply(d.centre_px);
+      }
       for (size_t f = 0; f < views.size(); ++f) {
         std::vector<int> match_of_truth;
         MatchDetections(views[f], found[f], bead_colour, &ours, &ours_face, &match_of_truth);
@@ -522,6 +538,9 @@ int main(int argc, char** argv) {
         const std::vector<int> neighbours = Neighbourhood(views[f], bead_colour);
         classes_fast.Add(c, views[f], neighbours, found[f], match_of_truth);
         classes_fit.Add(c, views[f], neighbours, fit_found[f], fit_match_of_truth);
+        std::vector<int> phase_match_of_truth;
+        MatchDetections(views[f], phase_found[f], bead_colour, &ours_fit_phase, nullptr, &phase_match_of_truth);
+        classes_fit_phase.Add(c, views[f], neighbours, phase_found[f], phase_match_of_truth);
         for (size_t b = 0; b < match_of_truth.size(); ++b) {
           const int i = match_of_truth[b];
           if (i < 0 || views[f].visible[b] < 0.5f) continue;
@@ -599,6 +618,7 @@ int main(int argc, char** argv) {
     Print("ours, full frame", ours);
     Print("ours, ROI (previous detections)", ours_roi);
     Print("ours + disc fit (tracking), full frame", ours_fit);
+    Print("  + sub-pixel phase correction", ours_fit_phase);
     std::printf(
         "  targets: recall >= 99 %%, precision >= 99.5 %%, median <= 0.15 px, p95 <= 0.5 px, >= 2000 frames/s\n");
     std::printf("  with a bead visible by the renderer's fraction alone (nearer beads not counted; before):\n");
@@ -639,6 +659,7 @@ int main(int argc, char** argv) {
     }
     classes_fast.Print("ours, full frame");
     classes_fit.Print("ours + disc fit, full frame");
+    classes_fit_phase.Print("ours + disc fit + sub-pixel phase correction, full frame");
     std::printf("  ours, full frame, by confidence: ");
     for (int band = 0; band < kBands; ++band) {
       std::printf("[%.2f, %.2f) %lld matches, %.1f %% > 0.5 px%s", band_edges[band],

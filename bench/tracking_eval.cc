@@ -335,6 +335,16 @@ int main(int argc, char** argv) {
       PrintPoints("DLT alone, every view", ScorePoints(linear, world, truth, gt_from_est), 0, frames);
       PrintPoints("OpenCV triangulatePoints, first two views", ScorePoints(opencv, world, truth, gt_from_est), cv_s,
                   frames);
+      if (!true_calibration && options.subpixel_phase.enabled) {
+        // The baseline of the phase correction: the same tracking without it.
+        TrackSessionOptions raw = options;
+        raw.subpixel_phase.enabled = false;
+        const SessionTracks raw_tracks = TrackSession(session, calibration, raw);
+        PrintPoints("ours, without the sub-pixel phase correction",
+                    ScorePoints(TriangulateTracks(session, calibration, raw_tracks.tracks, ours, options.threads),
+                                world, truth, gt_from_est),
+                    0, frames);
+      }
       PrintPoints("ours, world frame fitted to the truth",
                   ScorePoints(points, world, truth, AlignPoints(points, world)), 0, frames);
       PrintPoints("ours, low-confidence views kept, world fitted",

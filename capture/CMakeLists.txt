@@ -18,6 +18,7 @@ facework_add_library(capture
     rig_calibration.cc
     session.cc
     session_tracking.cc
+    subpixel_phase.cc
     trc_io.cc
     triangulation.cc
   PUBLIC_DEPS

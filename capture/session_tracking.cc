@@ -7,6 +7,8 @@
 #include <optional>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
 #include "capture/media_reader.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
@@ -78,6 +80,7 @@ void TrackSessionOptions::Check() const {
   if (batch_frames < 1) throw Error("tracking: batch_frames must be >= 1");
   if (roi_refresh_frames < 1) throw Error("tracking: roi_refresh_frames must be >= 1");
   roi_windows.Check();
+  subpixel_phase.Check();
 }
 
 std::vector<std::string> TrackChannelNames(const std::vector<std::string>& bead_ids) {
@@ -138,8 +141,17 @@ SessionTracks TrackSession(const Session& session, const Calibration& calibratio
   }
   BeadTracker tracker(cameras, beads, options.tracker);
   const int threads = ResolveNumThreads(options.threads);
+  // Per camera and palette colour: beads of different colours mix with the
+  // skin differently under chroma subsampling.
+  const int num_colours = static_cast<int>(session.palette.size());
+  std::vector<SubpixelPhaseHistogram> phases(num_cameras * num_colours,
+                                             SubpixelPhaseHistogram(options.subpixel_phase));
+  std::vector<std::vector<std::vector<BeadDetection>>> kept;  // per frame, for on_detections
   const auto record = [&](int64_t f, const std::vector<std::vector<BeadDetection>>& found) {
-    if (on_detections) on_detections(f, found);
+    if (on_detections) kept.push_back(found);
+    for (int c = 0; c < num_cameras; ++c) {
+      for (const BeadDetection& d : found[c]) phases[c * num_colours + d.colour].Add(d.centre_px);
+    }
     const FrameLabels labels = tracker.Track(f, found);
     if (labels.labelled && out.first_labelled_frame < 0) out.first_labelled_frame = f;
     for (int c = 0; c < num_cameras; ++c) {
@@ -189,6 +201,27 @@ SessionTracks TrackSession(const Session& session, const Calibration& calibratio
     }
   }
   out.events = tracker.events();
+  // The phase bias shows only over many frames, so it is removed once they
+  // are all tracked (labelling does not need a tenth of a pixel).
+  for (int c = 0; c < num_cameras; ++c) {
+    std::vector<SubpixelPhaseCorrection>& corrections = out.phase_corrections.emplace_back();
+    for (int k = 0; k < num_colours; ++k) corrections.push_back(phases[c * num_colours + k].Equalise());
+    Trajectory& track = out.tracks[c];
+    for (int64_t f = 0; f < num_frames; ++f) {
+      for (size_t b = 0; b < beads.size(); ++b) {
+        const int u = 3 * static_cast<int>(b);
+        if (!track.IsValid(f, u)) continue;
+        const Eigen::Vector2d p =
+            corrections[beads[b].colour].Apply(Eigen::Vector2d(track.value(f, u), track.value(f, u + 1)));
+        track.Set(f, u, p.x());
+        track.Set(f, u + 1, p.y());
+      }
+    }
+    for (std::vector<std::vector<BeadDetection>>& frame : kept) {
+      for (BeadDetection& d : frame[c]) d.centre_px = corrections[d.colour].Apply(d.centre_px);
+    }
+  }
+  for (size_t f = 0; f < kept.size(); ++f) on_detections(static_cast<int64_t>(f), kept[f]);
   return out;
 }
 
@@ -204,6 +237,18 @@ void WriteSessionTracks(const Session& session, const SessionTracks& tracks, con
         << ',' << (e.other_bead >= 0 ? session.beads[e.other_bead].id : "") << '\n';
   }
   WriteFileAtomically(folder / "events.csv", csv.str());
+  nlohmann::json phase = {{"format", "facework-subpixel-phase"}, {"format_version", 1}};
+  phase["cameras"] = nlohmann::json::object();
+  for (size_t c = 0; c < tracks.phase_corrections.size(); ++c) {
+    nlohmann::json& camera = phase["cameras"][tracks.camera_ids[c]];
+    camera = nlohmann::json::object();
+    for (size_t k = 0; k < tracks.phase_corrections[c].size(); ++k) {
+      const SubpixelPhaseCorrection& p = tracks.phase_corrections[c][k];
+      phase["period_px"] = p.period_px();
+      camera[session.palette[k].name] = {{"x_offsets_px", p.offsets_px()[0]}, {"y_offsets_px", p.offsets_px()[1]}};
+    }
+  }
+  WriteFileAtomically(folder / "subpixel_phase.json", phase.dump(2) + "\n");
 }
 
 std::vector<Trajectory> ReadSessionTracks(const Session& session, const fs::path& folder) {

@@ -12,6 +12,7 @@
 #include "capture/calibration_io.h"
 #include "capture/marker_set.h"
 #include "capture/session.h"
+#include "capture/subpixel_phase.h"
 #include "capture/triangulation.h"
 #include "core/job.h"
 #include "core/trajectory.h"
@@ -40,6 +41,10 @@ struct TrackSessionOptions {
   // Cameras with different frame counts are an error unless this is set:
   // then only the frames every camera has are tracked.
   bool truncate_to_shortest = false;
+  // The centres' sub-pixel phase bias, estimated per camera and bead colour
+  // from all the detections over the session and removed from the tracks
+  // and detections (capture/subpixel_phase.h); enabled by default.
+  SubpixelPhaseOptions subpixel_phase;
   int threads = 0;  // 0: all cores; the result does not depend on it
   void Check() const;
 };
@@ -57,6 +62,10 @@ struct SessionTracks {
   int64_t first_labelled_frame = -1;  // -1: the labelling never started
   int64_t detections = 0;             // over all cameras and frames
   int64_t labelled_observations = 0;  // detections given a bead id
+  // Per camera and palette colour: the sub-pixel phase correction applied
+  // to the tracks and detections of that colour (the identity when disabled
+  // or with too few detections).
+  std::vector<std::vector<SubpixelPhaseCorrection>> phase_corrections;
 };
 
 // Detects and labels the beads of every frame of every camera (BeadDetector,
@@ -65,13 +74,17 @@ struct SessionTracks {
 // truncate_to_shortest) or frame rates or clock offsets between cameras.
 // Progress: one unit per frame of every camera; cancellable. When given,
 // `on_detections` sees every frame's detections (per camera, in session
-// order) in frame order, e.g. to keep them for model-based tracking.
+// order, phase-corrected as the tracks) in frame order once every frame is
+// tracked, e.g. to keep them for model-based tracking.
 using DetectionObserver = std::function<void(int64_t frame, const std::vector<std::vector<BeadDetection>>& found)>;
 SessionTracks TrackSession(const Session& session, const Calibration& calibration, const TrackSessionOptions& options,
                            JobControl& job = NullJob(), const DetectionObserver& on_detections = {});
 
-// derived/tracks/<camera>.ftraj and derived/tracks/events.csv (kind, frame,
-// camera, bead, rival).
+// derived/tracks/<camera>.ftraj, derived/tracks/events.csv (kind, frame,
+// camera, bead, rival) and derived/tracks/subpixel_phase.json (format
+// "facework-subpixel-phase", version 1: the period and, per camera and
+// palette colour, the offsets added per axis at the bins' centres; empty
+// lists: none).
 void WriteSessionTracks(const Session& session, const SessionTracks& tracks, const std::filesystem::path& folder);
 // Reads the tracks of every session camera from a folder; errors name the
 // missing file or the bead channel it lacks.

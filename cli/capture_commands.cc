@@ -1,5 +1,6 @@
 // facework track / triangulate / fill / export: labelled 2-D bead tracks, 3-D
 // beads, gap filling and marker files.
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <memory>
@@ -25,10 +26,6 @@ double Rounded(double x, int digits) {
   return std::round(x * scale) / scale;
 }
 
-struct TrackFlags {
-  bool roi = false;
-  bool truncate = false;
-};
 
 }  // namespace
 
@@ -44,13 +41,14 @@ fs::path CalibrationPath(const CommonOptions& options, const Session& session) {
   return derived;
 }
 
-void RunTrack(const CommonOptions& options, bool roi, bool truncate) {
+void RunTrack(const CommonOptions& options, const TrackFlags& flags) {
   const Session session = LoadSession(options.session);
   const Calibration calibration = ReadCalibration(CalibrationPath(options, session));
   TrackSessionOptions track;
   track.threads = options.threads;
-  track.roi = roi;
-  track.truncate_to_shortest = truncate;
+  track.roi = flags.roi;
+  track.truncate_to_shortest = flags.truncate;
+  track.subpixel_phase.enabled = !flags.no_phase_correction;
   const fs::path folder = OutputDir(options, session) / "tracks";
   // The unlabelled detections too, for model-based tracking (`facework analyze`).
   std::vector<std::unique_ptr<DetectionWriter>> writers;
@@ -69,10 +67,20 @@ void RunTrack(const CommonOptions& options, bool roi, bool truncate) {
   WriteSessionTracks(session, tracks, folder);
   int64_t ambiguous = 0;
   for (const TrackingEvent& e : tracks.events) ambiguous += e.kind == TrackingEvent::Kind::kAmbiguous;
+  double phase_px = 0;
+  int corrected = 0, tables = 0;
+  for (const std::vector<SubpixelPhaseCorrection>& camera : tracks.phase_corrections) {
+    for (const SubpixelPhaseCorrection& p : camera) {
+      phase_px = std::max(phase_px, p.MaxAbsOffsetPx());
+      corrected += !p.identity();
+      ++tables;
+    }
+  }
   Say(options,
       StrCat("track: ", tracks.labelled_observations, " of ", tracks.detections, " detections labelled, from frame ",
              tracks.first_labelled_frame, "; ", ambiguous, " likely swaps and ", tracks.events.size() - ambiguous,
-             " rejected views reported -> ", folder.string()));
+             " rejected views reported; sub-pixel phase bias removed for ", corrected, " of ", tables,
+             " camera colours (up to ", Fixed(phase_px, 3), " px) -> ", folder.string()));
 }
 
 void RunTriangulate(const CommonOptions& options) {
@@ -177,7 +185,9 @@ void AddCaptureCommands(CLI::App* app) {
     track->add_flag("--roi", flags->roi, "Detect in windows around the predicted beads (faster)");
     track->add_flag("--truncate-to-shortest", flags->truncate,
                     "Cameras of different lengths: track only the frames they all have");
-    track->callback([options, flags]() { RunTrack(*options, flags->roi, flags->truncate); });
+    track->add_flag("--no-phase-correction", flags->no_phase_correction,
+                    "Keep the bead centres' sub-pixel phase bias (derived/tracks/subpixel_phase.json)");
+    track->callback([options, flags]() { RunTrack(*options, *flags); });
   }
   {
     auto options = std::make_shared<CommonOptions>();

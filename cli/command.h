@@ -61,7 +61,12 @@ void AddHmmCommands(CLI::App* app);  // train, phase, align, synthesize, evaluat
 // The steps, shared by their own command and `run`.
 void RunCheck(const CommonOptions& options);
 void RunCalibrate(const CommonOptions& options);
-void RunTrack(const CommonOptions& options, bool roi, bool truncate);
+struct TrackFlags {
+  bool roi = false;                  // --roi
+  bool truncate = false;             // --truncate-to-shortest
+  bool no_phase_correction = false;  // --no-phase-correction
+};
+void RunTrack(const CommonOptions& options, const TrackFlags& flags);
 void RunTriangulate(const CommonOptions& options);
 
 struct FillFlags {

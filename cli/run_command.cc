@@ -14,7 +14,7 @@ void AddRunCommand(CLI::App* app) {
     // Steps join here as they land: train, phase, synthesize, evaluate.
     RunCheck(*options);
     RunCalibrate(*options);
-    RunTrack(*options, /*roi=*/false, /*truncate=*/false);
+    RunTrack(*options, TrackFlags{});
     RunTriangulate(*options);
     RunFill(*options, FillFlags{});
     RunExport(*options, ExportFlags{});

@@ -122,6 +122,85 @@ TEST(SessionTrackingTest, SameResultForAnyThreadCountAndInRoiMode) {
   EXPECT_GT(r.labelled_observations, 0.98 * a.labelled_observations);
 }
 
+// The mean error of wholly visible labelled beads per bin of their true
+// phase on the 2-px grid, per axis, less its mean over the bins: the largest
+// |deviation| over bins and axes.
+double WorstPhaseBias(const Session& session, const SessionTracks& tracks, const std::vector<Trajectory>& truth) {
+  constexpr int kBins = 8;
+  double worst = 0;
+  for (int axis = 0; axis < 2; ++axis) {
+    std::vector<double> sum(kBins, 0.0);
+    std::vector<int> count(kBins, 0);
+    for (size_t c = 0; c < truth.size(); ++c) {
+      for (int64_t f = 0; f < truth[c].num_frames(); ++f) {
+        for (size_t b = 0; b < session.beads.size(); ++b) {
+          const int u = 3 * static_cast<int>(b);
+          if (!tracks.tracks[c].IsValid(f, u) || truth[c].value(f, u + 2) < 0.99) continue;
+          const double t = truth[c].value(f, u + axis), e = tracks.tracks[c].value(f, u + axis) - t;
+          if (std::abs(e) > 1.0) continue;
+          const int bin = std::min(kBins - 1, static_cast<int>((t - 2 * std::floor(t / 2)) / 2 * kBins));
+          sum[bin] += e;
+          ++count[bin];
+        }
+      }
+    }
+    // Less the mean over all bins: a constant offset is not a phase bias.
+    double total = 0;
+    int n = 0;
+    for (int k = 0; k < kBins; ++k) total += sum[k], n += count[k];
+    for (int k = 0; k < kBins; ++k) {
+      worst = std::max(worst, std::abs(sum[k] / std::max(count[k], 1) - total / std::max(n, 1)));
+    }
+  }
+  return worst;
+}
+
+TEST(SessionTrackingTest, RemovesTheSubpixelPhaseBiasOfTheCentres) {
+  const Session session = LoadSession(Generated());
+  const std::vector<Trajectory> truth = TrueProjections(session);
+  TrackSessionOptions on, off;
+  on.threads = off.threads = 2;
+  off.subpixel_phase.enabled = false;
+  std::vector<std::vector<std::vector<BeadDetection>>> seen;
+  const SessionTracks corrected = TrackSession(session, TrueCalibration(), on, NullJob(),
+                                               [&](int64_t f, const std::vector<std::vector<BeadDetection>>& found) {
+                                                 EXPECT_EQ(f, static_cast<int64_t>(seen.size()));
+                                                 seen.push_back(found);
+                                               });
+  const SessionTracks raw = TrackSession(session, TrueCalibration(), off);
+  ASSERT_EQ(corrected.phase_corrections.size(), session.cameras.size());
+  for (size_t c = 0; c < session.cameras.size(); ++c) {
+    ASSERT_EQ(corrected.phase_corrections[c].size(), session.palette.size());
+    for (const SubpixelPhaseCorrection& p : corrected.phase_corrections[c]) EXPECT_FALSE(p.identity());
+    for (const SubpixelPhaseCorrection& p : raw.phase_corrections[c]) EXPECT_TRUE(p.identity());
+  }
+  // Labelling is done before the correction, so the same observations.
+  EXPECT_EQ(corrected.labelled_observations, raw.labelled_observations);
+  const double before = WorstPhaseBias(session, raw, truth), after = WorstPhaseBias(session, corrected, truth);
+  EXPECT_LT(after, 0.5 * before) << before << " px -> " << after << " px";
+  // The detections handed on are corrected as the tracks are.
+  ASSERT_EQ(static_cast<int64_t>(seen.size()), corrected.tracks[0].num_frames());
+  int64_t found_in_detections = 0, labelled = 0;
+  for (size_t c = 0; c < session.cameras.size(); ++c) {
+    for (size_t f = 0; f < seen.size(); ++f) {
+      for (size_t b = 0; b < session.beads.size(); ++b) {
+        const int u = 3 * static_cast<int>(b);
+        if (!corrected.tracks[c].IsValid(static_cast<int64_t>(f), u)) continue;
+        ++labelled;
+        const Eigen::Vector2d p(corrected.tracks[c].value(static_cast<int64_t>(f), u),
+                                corrected.tracks[c].value(static_cast<int64_t>(f), u + 1));
+        for (const BeadDetection& d : seen[f][c]) {
+          if (d.centre_px == p) {
+            ++found_in_detections;
+            break;
+          }
+        }
+      }
+    }
+  }
+  EXPECT_EQ(found_in_detections, labelled);
+}
+
 TEST(SessionTrackingTest, BadInputIsNamed) {
   Session session = LoadSession(Generated());
   // A camera the calibration lacks.

@@ -7,6 +7,8 @@
 #include <fstream>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include "capture/calibration_io.h"
 #include "capture/marker_set.h"
 #include "core/trajectory_io.h"
@@ -100,6 +102,24 @@ TEST_F(FittingCli, RunGivesArticulationAndMeshes) {
   EXPECT_NE(pca.out.find("nope"), std::string::npos) << pca.out;
   // The earlier model is untouched.
   EXPECT_EQ(ReadArticulatoryModel(derived / "model.json").pca.names, model.pca.names);
+
+  // The tracks' sub-pixel phase correction, one per camera and colour; none
+  // when asked.
+  const auto phase_offsets = [&]() {
+    const nlohmann::json j = nlohmann::json::parse(std::ifstream(derived / "tracks" / "subpixel_phase.json"));
+    EXPECT_EQ(j.at("format"), "facework-subpixel-phase");
+    size_t cameras = 0, offsets = 0;
+    for (const auto& [camera, colours] : j.at("cameras").items()) {
+      ++cameras;
+      for (const auto& [colour, table] : colours.items()) offsets += table.at("x_offsets_px").size();
+    }
+    EXPECT_EQ(cameras, 4u);
+    return offsets;
+  };
+  EXPECT_GT(phase_offsets(), 0u);
+  const RunResult raw = RunFacework("track --quiet --no-phase-correction --session " + dir_->string());
+  ASSERT_EQ(raw.status, 0) << raw.out;
+  EXPECT_EQ(phase_offsets(), 0u);
 }
 
 }  // namespace
