@@ -152,8 +152,9 @@ int main(int argc, char** argv) {
     std::printf("  %-14s %10s %14s %14s %10s %10s %8s\n", "parameter", "range", "baseline (3-D)", "ours (2-D)", "target",
                 "baseline", "ours");
     double worst = 0.0, worst_base = 0.0;
+    std::string offsets;  // ours: the mean error and the RMSE about it, per parameter
     for (int p = 0; p < k; ++p) {
-      double sum = 0, sum_base = 0;
+      double sum = 0, sum_base = 0, sum_error = 0;
       int64_t count = 0;
       Eigen::VectorXd ours(fitted), base(fitted), gen(fitted);
       const std::optional<int> g = true_params.FindChannel(model.pca.names[p]);
@@ -161,6 +162,7 @@ int main(int argc, char** argv) {
       for (int64_t f = 0; f < n; ++f) {
         if (!tracked[f].fitted || !baseline.row(f).allFinite()) continue;
         sum += std::pow(tracked[f].params[p] - reference(f, p), 2);
+        sum_error += tracked[f].params[p] - reference(f, p);
         sum_base += std::pow(baseline(f, p) - reference(f, p), 2);
         ours[i] = tracked[f].params[p];
         base[i] = baseline(f, p);
@@ -171,11 +173,20 @@ int main(int argc, char** argv) {
       const double range = reference.col(p).maxCoeff() - reference.col(p).minCoeff();
       const double e = 100.0 * std::sqrt(sum / count) / range, eb = 100.0 * std::sqrt(sum_base / count) / range;
       worst = std::max(worst, e), worst_base = std::max(worst_base, eb);
+      const double mean = sum_error / count;
+      char part[96];
+      std::snprintf(part, sizeof(part), " %s %+.2f / %.2f;", model.pca.names[p].c_str(), 100.0 * mean / range,
+                    100.0 * std::sqrt(std::max(0.0, sum / count - mean * mean)) / range);
+      offsets += part;
       std::printf("  %-14s %10.3f %13.2f%% %13.2f%% %9.1f%% %10.3f %8.3f\n", model.pca.names[p].c_str(), range, eb, e,
                   3.0, g ? std::abs(Correlation(base, gen)) : NAN, g ? std::abs(Correlation(ours, gen)) : NAN);
     }
     std::printf("  %-14s %10s %13.2f%% %13.2f%% %9.1f%%  %s\n", "worst", "", worst_base, worst, 3.0,
                 worst <= 3.0 ? "pass" : "FAIL");
+    // A constant offset is where the model's zero lies against the truth's
+    // (the per-bead biases of the mean shape it was learnt from), the rest
+    // how the error moves.
+    std::printf("  ours (2-D), its mean error / RMSE about it [%% of range]:%s\n", offsets.c_str());
 
     // Against the generator's parameters: one affine map from the model's
     // parameters to the generator's, fitted on the reference (the model of
