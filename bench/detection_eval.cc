@@ -518,14 +518,20 @@ int main(int argc, char** argv) {
         link(f);
       }
       window_px_per_frame += static_cast<double>(window_px) / std::max<int64_t>(1, roi_frames);
-      // Per palette colour, as TrackSession estimates it.
-      std::vector<SubpixelPhaseHistogram> phases(session.palette.size(),
+      // Per palette colour, as TrackSession estimates it, but with the
+      // unlabelled detections split into the image's left and right halves
+      // (TrackSession splits labelled beads by id).
+      std::vector<SubpixelPhaseHistogram> phases(2 * session.palette.size(),
                                                  SubpixelPhaseHistogram(tracking_options.subpixel_phase));
       for (const std::vector<BeadDetection>& frame : fit_found) {
-        for (const BeadDetection& d : frame) phases[d.colour].Add(d.centre_px);
+        for (const BeadDetection& d : frame) {
+          phases[2 * d.colour + (2 * d.centre_px.x() < views[0].image.cols)].Add(d.centre_px);
+        }
       }
       std::vector<SubpixelPhaseCorrection> corrections;
-      for (const SubpixelPhaseHistogram& h : phases) corrections.push_back(h.Equalise());
+      for (size_t k = 0; k < session.palette.size(); ++k) {
+        corrections.push_back(EstimateSubpixelPhase(phases[2 * k], phases[2 * k + 1]).correction);
+      }
       std::vector<std::vector<BeadDetection>> phase_found = fit_found;
       for (std::vector<BeadDetection>& frame : phase_found) {
         for (BeadDetection& d : frame) d.centre_px = corrections[d.colour].Apply(d.centre_px);

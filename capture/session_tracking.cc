@@ -141,17 +141,16 @@ SessionTracks TrackSession(const Session& session, const Calibration& calibratio
   }
   BeadTracker tracker(cameras, beads, options.tracker);
   const int threads = ResolveNumThreads(options.threads);
-  // Per camera and palette colour: beads of different colours mix with the
-  // skin differently under chroma subsampling.
+  // The labelled centres' phases per camera, palette colour (beads of
+  // different colours mix with the skin differently under chroma
+  // subsampling) and half of the beads (even and odd index), whose
+  // corrections must agree.
   const int num_colours = static_cast<int>(session.palette.size());
-  std::vector<SubpixelPhaseHistogram> phases(num_cameras * num_colours,
+  std::vector<SubpixelPhaseHistogram> phases(2 * num_cameras * num_colours,
                                              SubpixelPhaseHistogram(options.subpixel_phase));
   std::vector<std::vector<std::vector<BeadDetection>>> kept;  // per frame, for on_detections
   const auto record = [&](int64_t f, const std::vector<std::vector<BeadDetection>>& found) {
     if (on_detections) kept.push_back(found);
-    for (int c = 0; c < num_cameras; ++c) {
-      for (const BeadDetection& d : found[c]) phases[c * num_colours + d.colour].Add(d.centre_px);
-    }
     const FrameLabels labels = tracker.Track(f, found);
     if (labels.labelled && out.first_labelled_frame < 0) out.first_labelled_frame = f;
     for (int c = 0; c < num_cameras; ++c) {
@@ -160,6 +159,7 @@ SessionTracks TrackSession(const Session& session, const Calibration& calibratio
         const int d = labels.labels[c][b];
         if (d < 0) continue;
         ++out.labelled_observations;
+        phases[2 * (c * num_colours + beads[b].colour) + b % 2].Add(found[c][d].centre_px);
         out.tracks[c].Set(f, 3 * static_cast<int>(b), found[c][d].centre_px.x());
         out.tracks[c].Set(f, 3 * static_cast<int>(b) + 1, found[c][d].centre_px.y());
         out.tracks[c].Set(f, 3 * static_cast<int>(b) + 2, found[c][d].confidence);
@@ -204,8 +204,27 @@ SessionTracks TrackSession(const Session& session, const Calibration& calibratio
   // The phase bias shows only over many frames, so it is removed once they
   // are all tracked (labelling does not need a tenth of a pixel).
   for (int c = 0; c < num_cameras; ++c) {
-    std::vector<SubpixelPhaseCorrection>& corrections = out.phase_corrections.emplace_back();
-    for (int k = 0; k < num_colours; ++k) corrections.push_back(phases[c * num_colours + k].Equalise());
+    // A colour whose own correction is not reliable takes the camera's from
+    // all colours (four times the centres), if that one is.
+    SubpixelPhaseHistogram even(options.subpixel_phase), odd(options.subpixel_phase);
+    for (int k = 0; k < num_colours; ++k) {
+      even.Merge(phases[2 * (c * num_colours + k)]);
+      odd.Merge(phases[2 * (c * num_colours + k) + 1]);
+    }
+    const SubpixelPhaseEstimate pooled = EstimateSubpixelPhase(even, odd);
+    std::vector<SubpixelPhaseEstimate>& estimates = out.phase_corrections.emplace_back();
+    std::vector<SubpixelPhaseCorrection> corrections;
+    for (int k = 0; k < num_colours; ++k) {
+      const int h = 2 * (c * num_colours + k);
+      estimates.push_back(EstimateSubpixelPhase(phases[h], phases[h + 1]));
+      if (estimates.back().applied) {
+        estimates.back().source = "colour";
+      } else if (pooled.applied) {
+        estimates.back() = pooled;
+        estimates.back().source = "camera";
+      }
+      corrections.push_back(estimates.back().correction);
+    }
     Trajectory& track = out.tracks[c];
     for (int64_t f = 0; f < num_frames; ++f) {
       for (size_t b = 0; b < beads.size(); ++b) {
@@ -243,9 +262,15 @@ void WriteSessionTracks(const Session& session, const SessionTracks& tracks, con
     nlohmann::json& camera = phase["cameras"][tracks.camera_ids[c]];
     camera = nlohmann::json::object();
     for (size_t k = 0; k < tracks.phase_corrections[c].size(); ++k) {
-      const SubpixelPhaseCorrection& p = tracks.phase_corrections[c][k];
-      phase["period_px"] = p.period_px();
-      camera[session.palette[k].name] = {{"x_offsets_px", p.offsets_px()[0]}, {"y_offsets_px", p.offsets_px()[1]}};
+      const SubpixelPhaseEstimate& e = tracks.phase_corrections[c][k];
+      phase["period_px"] = e.correction.period_px();
+      camera[session.palette[k].name] = {{"samples", e.samples},
+                                         {"signal_px", e.signal_px},
+                                         {"noise_px", e.noise_px},
+                                         {"applied", e.applied},
+                                         {"from", e.source},
+                                         {"x_offsets_px", e.correction.offsets_px()[0]},
+                                         {"y_offsets_px", e.correction.offsets_px()[1]}};
     }
   }
   WriteFileAtomically(folder / "subpixel_phase.json", phase.dump(2) + "\n");

@@ -42,7 +42,7 @@ struct TrackSessionOptions {
   // then only the frames every camera has are tracked.
   bool truncate_to_shortest = false;
   // The centres' sub-pixel phase bias, estimated per camera and bead colour
-  // from all the detections over the session and removed from the tracks
+  // from the labelled centres over the session and removed from the tracks
   // and detections (capture/subpixel_phase.h); enabled by default.
   SubpixelPhaseOptions subpixel_phase;
   int threads = 0;  // 0: all cores; the result does not depend on it
@@ -62,10 +62,13 @@ struct SessionTracks {
   int64_t first_labelled_frame = -1;  // -1: the labelling never started
   int64_t detections = 0;             // over all cameras and frames
   int64_t labelled_observations = 0;  // detections given a bead id
-  // Per camera and palette colour: the sub-pixel phase correction applied
-  // to the tracks and detections of that colour (the identity when disabled
-  // or with too few detections).
-  std::vector<std::vector<SubpixelPhaseCorrection>> phase_corrections;
+  // Per camera and palette colour: the sub-pixel phase correction estimated
+  // from the labelled centres of that colour (source "colour") or, when that
+  // one is not reliable, of every colour of the camera ("camera"), applied to
+  // the colour's tracks and detections; the identity (source "") when
+  // disabled, with too few centres or when the two halves of the beads
+  // disagree on both.
+  std::vector<std::vector<SubpixelPhaseEstimate>> phase_corrections;
 };
 
 // Detects and labels the beads of every frame of every camera (BeadDetector,
@@ -83,7 +86,8 @@ SessionTracks TrackSession(const Session& session, const Calibration& calibratio
 // derived/tracks/<camera>.ftraj, derived/tracks/events.csv (kind, frame,
 // camera, bead, rival) and derived/tracks/subpixel_phase.json (format
 // "facework-subpixel-phase", version 1: the period and, per camera and
-// palette colour, the offsets added per axis at the bins' centres; empty
+// palette colour, the centres used, the correction's RMS and noise, whether
+// it was applied and the offsets added per axis at the bins' centres; empty
 // lists: none).
 void WriteSessionTracks(const Session& session, const SessionTracks& tracks, const std::filesystem::path& folder);
 // Reads the tracks of every session camera from a folder; errors name the

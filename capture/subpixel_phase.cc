@@ -24,6 +24,9 @@ void SubpixelPhaseOptions::Check() const {
   }
   if (bins < 4) throw Error(StrCat("subpixel phase options: bins must be >= 4, got ", bins));
   if (min_samples < 0) throw Error(StrCat("subpixel phase options: min_samples must be >= 0, got ", min_samples));
+  if (!(min_signal_to_noise >= 0)) {
+    throw Error(StrCat("subpixel phase options: min_signal_to_noise must be >= 0, got ", min_signal_to_noise));
+  }
 }
 
 SubpixelPhaseCorrection::SubpixelPhaseCorrection(double period_px, std::array<std::vector<double>, 2> offsets_px)
@@ -114,6 +117,43 @@ SubpixelPhaseCorrection SubpixelPhaseHistogram::Equalise() const {
     for (double& v : o) v -= mean;
   }
   return SubpixelPhaseCorrection(period, std::move(offsets));
+}
+
+SubpixelPhaseEstimate EstimateSubpixelPhase(const SubpixelPhaseHistogram& half_a, const SubpixelPhaseHistogram& half_b) {
+  const SubpixelPhaseOptions& options = half_a.options();
+  FACEWORK_CHECK(options.bins == half_b.options().bins && options.period_px == half_b.options().period_px);
+  SubpixelPhaseEstimate estimate;
+  SubpixelPhaseHistogram both = half_a;
+  both.Merge(half_b);
+  estimate.samples = both.count();
+  if (!options.enabled || half_a.count() < options.min_samples / 2 || half_b.count() < options.min_samples / 2 ||
+      both.count() == 0) {
+    return estimate;
+  }
+  SubpixelPhaseOptions any = options;
+  any.min_samples = 0;  // the halves' own counts were checked above
+  const auto correction_of = [&](const SubpixelPhaseHistogram& h) {
+    SubpixelPhaseHistogram copy(any);
+    copy.Merge(h);
+    return copy.Equalise();
+  };
+  const SubpixelPhaseCorrection whole = correction_of(both), a = correction_of(half_a), b = correction_of(half_b);
+  double signal2 = 0, difference2 = 0;
+  int n = 0;
+  for (int axis = 0; axis < 2; ++axis) {
+    for (int i = 0; i < options.bins; ++i, ++n) {
+      signal2 += whole.offsets_px()[axis][i] * whole.offsets_px()[axis][i];
+      const double d = a.offsets_px()[axis][i] - b.offsets_px()[axis][i];
+      difference2 += d * d;
+    }
+  }
+  estimate.signal_px = std::sqrt(signal2 / n);
+  estimate.noise_px = 0.5 * std::sqrt(difference2 / n);
+  if (estimate.signal_px >= options.min_signal_to_noise * estimate.noise_px) {
+    estimate.correction = whole;
+    estimate.applied = true;
+  }
+  return estimate;
 }
 
 }  // namespace facework

@@ -3,6 +3,7 @@
 
 #include <array>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
@@ -42,6 +43,12 @@ struct SubpixelPhaseOptions {
   // Fewer centres than this give no correction (identity): the histogram's
   // noise would exceed the bias.
   int64_t min_samples = 2000;
+  // The phases must be spread by many beads moving over pixels; a few beads
+  // that hardly move make spikes that equalisation would turn into offsets.
+  // EstimateSubpixelPhase() therefore compares the corrections of two
+  // halves of the beads and applies the whole one only when its RMS over
+  // the bins is at least this many times its noise.
+  double min_signal_to_noise = 2.0;
 
   // Throws facework::Error naming the bad field.
   void Check() const;
@@ -83,6 +90,7 @@ class SubpixelPhaseHistogram {
   // Adds another histogram's counts (the same options).
   void Merge(const SubpixelPhaseHistogram& other);
   int64_t count() const { return count_; }
+  const SubpixelPhaseOptions& options() const { return options_; }
 
   // The equalising correction; the identity when options.enabled is false
   // or fewer than options.min_samples centres were added.
@@ -93,6 +101,24 @@ class SubpixelPhaseHistogram {
   std::array<std::vector<int64_t>, 2> counts_;  // per axis and bin
   int64_t count_ = 0;
 };
+
+// A correction with its reliability.
+struct SubpixelPhaseEstimate {
+  SubpixelPhaseCorrection correction;  // the identity when not applied
+  double signal_px = 0;  // RMS over bins and axes of the correction from both halves
+  double noise_px = 0;   // its noise: half the RMS difference of the halves' corrections
+  int64_t samples = 0;
+  bool applied = false;
+  // What the caller estimated it from, e.g. "colour" or "camera" (TrackSession).
+  std::string source;
+};
+
+// The correction of the centres of two disjoint halves of the beads (e.g.
+// even and odd bead ids) together, applied when each half has
+// options.min_samples / 2 centres and signal_px >= options.min_signal_to_noise
+// * noise_px (two independent halves' corrections differ by twice the noise
+// of one from all centres). The histograms must have the same options.
+SubpixelPhaseEstimate EstimateSubpixelPhase(const SubpixelPhaseHistogram& half_a, const SubpixelPhaseHistogram& half_b);
 
 }  // namespace facework
 

@@ -69,10 +69,10 @@ void RunTrack(const CommonOptions& options, const TrackFlags& flags) {
   for (const TrackingEvent& e : tracks.events) ambiguous += e.kind == TrackingEvent::Kind::kAmbiguous;
   double phase_px = 0;
   int corrected = 0, tables = 0;
-  for (const std::vector<SubpixelPhaseCorrection>& camera : tracks.phase_corrections) {
-    for (const SubpixelPhaseCorrection& p : camera) {
-      phase_px = std::max(phase_px, p.MaxAbsOffsetPx());
-      corrected += !p.identity();
+  for (const std::vector<SubpixelPhaseEstimate>& camera : tracks.phase_corrections) {
+    for (const SubpixelPhaseEstimate& e : camera) {
+      phase_px = std::max(phase_px, e.correction.MaxAbsOffsetPx());
+      corrected += e.applied;
       ++tables;
     }
   }

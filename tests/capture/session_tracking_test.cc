@@ -171,8 +171,13 @@ TEST(SessionTrackingTest, RemovesTheSubpixelPhaseBiasOfTheCentres) {
   ASSERT_EQ(corrected.phase_corrections.size(), session.cameras.size());
   for (size_t c = 0; c < session.cameras.size(); ++c) {
     ASSERT_EQ(corrected.phase_corrections[c].size(), session.palette.size());
-    for (const SubpixelPhaseCorrection& p : corrected.phase_corrections[c]) EXPECT_FALSE(p.identity());
-    for (const SubpixelPhaseCorrection& p : raw.phase_corrections[c]) EXPECT_TRUE(p.identity());
+    for (const SubpixelPhaseEstimate& e : corrected.phase_corrections[c]) {
+      // This short session has too few centres per colour: most colours
+      // take their camera's correction.
+      EXPECT_TRUE(e.applied) << e.signal_px << " px against noise " << e.noise_px << " px";
+      EXPECT_TRUE(e.source == "colour" || e.source == "camera") << e.source;
+    }
+    for (const SubpixelPhaseEstimate& e : raw.phase_corrections[c]) EXPECT_TRUE(e.correction.identity());
   }
   // Labelling is done before the correction, so the same observations.
   EXPECT_EQ(corrected.labelled_observations, raw.labelled_observations);

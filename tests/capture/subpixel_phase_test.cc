@@ -92,6 +92,53 @@ TEST(SubpixelPhaseTest, MergedHistogramsEqualOneOverAllCentres) {
   EXPECT_EQ(first.Equalise().offsets_px(), all.Equalise().offsets_px());
 }
 
+// Beads seen over frames: each at its own rest position, moving by
+// `travel_px` (a slow sinusoid), detected with the bias above and noise.
+void AddBeads(int num_beads, double travel_px, uint64_t seed, SubpixelPhaseHistogram* even,
+              SubpixelPhaseHistogram* odd) {
+  Rng rng(seed);
+  for (int b = 0; b < num_beads; ++b) {
+    const Eigen::Vector2d rest(rng.Uniform(100, 500), rng.Uniform(100, 400));
+    const double phase = rng.Uniform(0, 2 * M_PI);
+    for (int f = 0; f < 500; ++f) {
+      const Eigen::Vector2d p = rest + travel_px * std::sin(0.01 * f + phase) * Eigen::Vector2d(0.8, 0.6);
+      const Eigen::Vector2d d = p + Bias(p) + Eigen::Vector2d(rng.Normal(0, 0.02), rng.Normal(0, 0.02));
+      (b % 2 == 0 ? even : odd)->Add(d);
+    }
+  }
+}
+
+TEST(SubpixelPhaseTest, BeadsMovingOverPixelsGiveAReliableCorrection) {
+  SubpixelPhaseHistogram even, odd;
+  AddBeads(120, 4.0, 11, &even, &odd);
+  const SubpixelPhaseEstimate e = EstimateSubpixelPhase(even, odd);
+  EXPECT_TRUE(e.applied) << e.signal_px << " against " << e.noise_px;
+  EXPECT_GT(e.signal_px, 3 * e.noise_px);
+  EXPECT_EQ(e.samples, 120 * 500);
+  // Close to the true correction, minus the bias, at the bins' centres.
+  for (int i = 0; i < 16; ++i) {
+    const double x = (i + 0.5) / 8.0;  // detected phase ~ true phase
+    EXPECT_NEAR(e.correction.Apply(Eigen::Vector2d(x, 0.5)).x() - x, -Bias(Eigen::Vector2d(x, 0.5)).x(), 0.025)
+        << "bin " << i;
+  }
+}
+
+TEST(SubpixelPhaseTest, BeadsThatHardlyMoveGiveNoCorrection) {
+  // 30 beads that stay within a tenth of a pixel: their phases are spikes,
+  // not a distribution, and equalising them would shift each bead.
+  SubpixelPhaseHistogram even, odd;
+  AddBeads(30, 0.05, 13, &even, &odd);
+  SubpixelPhaseHistogram both = even;
+  both.Merge(odd);
+  EXPECT_GT(both.Equalise().MaxAbsOffsetPx(), 0.05);  // what equalisation alone would do
+  const SubpixelPhaseEstimate e = EstimateSubpixelPhase(even, odd);
+  EXPECT_FALSE(e.applied) << e.signal_px << " against " << e.noise_px;
+  EXPECT_TRUE(e.correction.identity());
+  // Too few centres in one half: not applied either.
+  SubpixelPhaseHistogram none;
+  EXPECT_FALSE(EstimateSubpixelPhase(both, none).applied);
+}
+
 TEST(SubpixelPhaseTest, CorrectionIsPeriodicAndLinearBetweenBinCentres) {
   std::vector<double> x = {0.04, 0.0, -0.04, 0.0}, y = {0.0, 0.0, 0.0, 0.0};
   const SubpixelPhaseCorrection c(2.0, {x, y});
