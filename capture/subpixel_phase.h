@@ -29,9 +29,9 @@ namespace facework {
 // and the true phase is P · F(detected) up to a constant. The constant (a
 // shift of every centre of a camera) is a gauge the calibration and the
 // head frame absorb; it is chosen so that the correction has zero mean over
-// a period. The same technique corrects peak locking in particle image
-// velocimetry (Roesgen 2003, "Optimal subpixel interpolation in particle
-// image velocimetry"). Each image axis is corrected by its own phase.
+// a period. Particle image velocimetry corrects its peak locking in the same
+// way, from the histogram of sub-pixel displacements. Each image axis is
+// corrected by its own phase.
 struct SubpixelPhaseOptions {
   bool enabled = true;
   // The period of the bias [px]: 2 covers both the 1-px pixel grid and 4:2:0
