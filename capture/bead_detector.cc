@@ -152,8 +152,8 @@ struct Scratch {
   std::vector<BlobPixel> pixels;
   std::vector<double> profile, left_peak;
   std::vector<int> roi_count;
-  std::vector<cv::Rect> rois;
-  std::vector<int> row_begin;
+  std::vector<cv::Rect> rois, sorted_rois;
+  std::vector<int> row_begin, column_begin;
   std::vector<cv::Range> pieces, spans;
 };
 
@@ -840,12 +840,15 @@ std::vector<BeadDetection> BeadDetector::DetectInRois(const cv::Mat& bgr, const 
   FACEWORK_CHECK(bgr.type() == CV_8UC3);
   // The union of the windows as sorted, disjoint spans per row, so that each
   // pixel is scanned once and a bead inside overlapping windows is one blob.
-  // The windows, clipped and sorted by left edge once, are bucketed by row
-  // (a stable counting sort, so each row's pieces come sorted) and each
-  // row's pieces merged. No full-frame pass, no allocation once the thread's
-  // buffers have grown.
+  // The windows, clipped and sorted by left edge once (a counting sort: the
+  // order of windows with the same left edge does not change the union), are
+  // bucketed by row (a stable counting sort, so each row's pieces come
+  // sorted) and each row's pieces merged. No full-frame pass, no allocation
+  // once the thread's buffers have grown.
   Scratch& scratch = ThreadScratch();
   std::vector<cv::Rect>& clipped = scratch.rois;
+  std::vector<cv::Rect>& sorted = scratch.sorted_rois;
+  std::vector<int>& column_begin = scratch.column_begin;
   std::vector<int>& row_begin = scratch.row_begin;
   std::vector<cv::Range>& pieces = scratch.pieces;
   std::vector<cv::Range>& spans = scratch.spans;
@@ -857,11 +860,14 @@ std::vector<BeadDetection> BeadDetector::DetectInRois(const cv::Mat& bgr, const 
   }
   std::vector<BeadDetection> out;
   if (clipped.empty()) return out;
-  std::sort(clipped.begin(), clipped.end(),
-            [](const cv::Rect& a, const cv::Rect& b) { return a.x != b.x ? a.x < b.x : a.width > b.width; });
+  column_begin.assign(bgr.cols + 1, 0);
+  for (const cv::Rect& c : clipped) column_begin[c.x + 1]++;
+  for (int x = 0; x < bgr.cols; ++x) column_begin[x + 1] += column_begin[x];
+  sorted.resize(clipped.size());
+  for (const cv::Rect& c : clipped) sorted[column_begin[c.x]++] = c;
   // Pieces per row, as differences, then as counts, then as bucket starts.
   row_begin.assign(bgr.rows + 1, 0);
-  for (const cv::Rect& c : clipped) {
+  for (const cv::Rect& c : sorted) {
     row_begin[c.y]++;
     if (c.y + c.height < bgr.rows) row_begin[c.y + c.height]--;
   }
@@ -875,7 +881,7 @@ std::vector<BeadDetection> BeadDetector::DetectInRois(const cv::Mat& bgr, const 
   pieces.resize(total);
   std::vector<int>& fill = scratch.roi_count;
   fill.assign(row_begin.begin(), row_begin.end() - 1);
-  for (const cv::Rect& c : clipped) {
+  for (const cv::Rect& c : sorted) {
     for (int y = c.y; y < c.y + c.height; ++y) pieces[fill[y]++] = cv::Range(c.x, c.x + c.width);
   }
   // Merge each row's pieces into disjoint spans, in place of the bucket
