@@ -787,7 +787,7 @@ bool BeadDetector::FitTouchingDisc(const cv::Mat& bgr, const void* runs_in, int 
       const Lanes dx = x - fcx, dy = y - fcy;
       const Lanes d = Sqrt(dx * dx + dy * dy);
       const Lanes u = fr - d;
-      const Lanes on = (u > zero) & (u < one) ? weight : zero;
+      const Lanes on = ((u > zero) & (u < one)) ? weight : zero;
       const Lanes inv = on / (d > tiny ? d : tiny);
       const Lanes jx = dx * inv, jy = dy * inv, e = (u - o) * on;
       sums[0] += jx * jx, sums[1] += jx * jy, sums[2] += jx, sums[3] += jy * jy, sums[4] += jy;
