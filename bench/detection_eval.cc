@@ -358,7 +358,8 @@ int main(int argc, char** argv) {
     }
     Score ours, ours_roi, blob_default, blob_tuned, ours_fit;
     // ours + disc fit, then the sub-pixel phase correction tracking applies,
-    // estimated per camera from these frames' detections (no ground truth).
+    // estimated per camera and colour from these frames' detections (no
+    // ground truth).
     Score ours_fit_phase;
     ErrorClasses classes_fit_phase;
     Score ours_face, ours_roi_face, blob_default_face, blob_tuned_face;  // under the renderer's fraction alone
@@ -528,13 +529,10 @@ int main(int argc, char** argv) {
           phases[2 * d.colour + (2 * d.centre_px.x() < views[0].image.cols)].Add(d.centre_px);
         }
       }
-      std::vector<SubpixelPhaseCorrection> corrections;
-      for (size_t k = 0; k < session.palette.size(); ++k) {
-        corrections.push_back(EstimateSubpixelPhase(phases[2 * k], phases[2 * k + 1]).correction);
-      }
+      const std::vector<SubpixelPhaseEstimate> estimates = EstimateSubpixelPhasePerColour(phases);
       std::vector<std::vector<BeadDetection>> phase_found = fit_found;
       for (std::vector<BeadDetection>& frame : phase_found) {
-        for (BeadDetection& d : frame) d.centre_px = corrections[d.colour].Apply(d.centre_px);
+        for (BeadDetection& d : frame) d.centre_px = estimates[d.colour].correction.Apply(d.centre_px);
       }
       for (size_t f = 0; f < views.size(); ++f) {
         std::vector<int> match_of_truth;

@@ -464,6 +464,10 @@ int Run(int argc, char** argv) {
     return PredictGesturalSegments(u.data.id, segments, {}, period_s, base.min_segment_frames);
   };
 
+  // The training utterances on their true gestural boundaries.
+  std::vector<TrainingUtterance> on_truth = train;
+  for (size_t i = 0; i < on_truth.size(); ++i) on_truth[i].segments = true_segments(corpus.train[i]);
+
   // Oracle: CD models trained on the generator's true gestural boundaries
   // (repaired to >= min_segment_frames) and synthesised from them: what these
   // HMMs do with every occurrence's own boundaries, which a phasing model
@@ -500,12 +504,17 @@ int Run(int argc, char** argv) {
       }
       return sum / static_cast<double>(std::max<int64_t>(count, 1));
     };
+    // The test segments a phasing model predicts from the acoustic labels.
+    const auto predicted_by = [&](const PhasingModel& phasing) {
+      return [&, model = &phasing](size_t i) {
+        return PhasedSegments(corpus.test[i].data.id, corpus.test[i].data.segments, *model, true, period_s,
+                              base.min_segment_frames);
+      };
+    };
     for (const bool cd : {false, true}) {
-      std::vector<TrainingUtterance> oracle_train = train;
-      for (size_t i = 0; i < oracle_train.size(); ++i) oracle_train[i].segments = true_segments(corpus.train[i]);
       PhasingTrainingOptions options = base;
       options.context_dependent = cd;
-      PhasedModels oracle = TrainOnBoundaries(oracle_train, options);
+      PhasedModels oracle = TrainOnBoundaries(on_truth, options);
       AddModelsForLabels(test_segments, &oracle);
       std::printf("\noracle %s: trained on and synthesised from the true gestural boundaries: test RMSE %.5f\n",
                   cd ? "CD" : "CI", test_rmse(oracle, truth));
@@ -514,10 +523,7 @@ int Run(int argc, char** argv) {
       if (!cd) continue;
       PhasedModels phased = results.front().models;
       AddModelsForLabels(test_segments, &phased);
-      const auto predicted = [&](size_t i) {
-        return PhasedSegments(corpus.test[i].data.id, corpus.test[i].data.segments, phased.phasing, true, period_s,
-                              base.min_segment_frames);
-      };
+      const auto predicted = predicted_by(phased.phasing);
       std::printf("  %s models, true boundaries: %.5f; oracle models, %s's predicted boundaries: %.5f\n",
                   runs.front().name.c_str(), test_rmse(phased, truth), runs.front().name.c_str(),
                   test_rmse(oracle, predicted));
@@ -528,7 +534,7 @@ int Run(int argc, char** argv) {
       std::vector<PhasingObservation> observations;
       for (size_t i = 0; i < train.size(); ++i) {
         const std::vector<PhasingObservation> o =
-            OnsetDelays(train[i].id, train[i].segments, oracle_train[i].segments, period_s);
+            OnsetDelays(train[i].id, train[i].segments, on_truth[i].segments, period_s);
         observations.insert(observations.end(), o.begin(), o.end());
       }
       const PhasingModel from_truth = PhasingModel::Estimate(observations, classes, base.phasing);
@@ -540,10 +546,7 @@ int Run(int argc, char** argv) {
       PhasedModels ceiling = TrainOnBoundaries(ceiling_train, options);
       ceiling.phasing = from_truth;
       AddModelsForLabels(test_segments, &ceiling);
-      const auto ceiling_predicted = [&](size_t i) {
-        return PhasedSegments(corpus.test[i].data.id, corpus.test[i].data.segments, from_truth, true, period_s,
-                              base.min_segment_frames);
-      };
+      const auto ceiling_predicted = predicted_by(from_truth);
       std::printf("  lags estimated from the true boundaries (a perfect aligner): test boundaries MAE %.1f ms "
                   "(%s: %.1f ms); models retrained on them, test RMSE %.5f (true boundaries %.5f); oracle models "
                   "%.5f\n",
@@ -558,8 +561,6 @@ int Run(int argc, char** argv) {
   // of the incoming phone (what the loop would find at its fixed point if it
   // started from the truth).
   {
-    std::vector<TrainingUtterance> on_truth = train;
-    for (size_t i = 0; i < on_truth.size(); ++i) on_truth[i].segments = true_segments(corpus.train[i]);
     PhasingTrainingOptions options = base;
     options.training.num_threads = args.threads;
     const AlignmentBatch batch = AlignWithStaticPhones(on_truth, train, options);

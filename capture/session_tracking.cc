@@ -146,8 +146,9 @@ SessionTracks TrackSession(const Session& session, const Calibration& calibratio
   // subsampling) and half of the beads (even and odd index), whose
   // corrections must agree.
   const int num_colours = static_cast<int>(session.palette.size());
-  std::vector<SubpixelPhaseHistogram> phases(2 * num_cameras * num_colours,
-                                             SubpixelPhaseHistogram(options.subpixel_phase));
+  const std::vector<SubpixelPhaseHistogram> camera_phases(2 * num_colours,
+                                                          SubpixelPhaseHistogram(options.subpixel_phase));
+  std::vector<std::vector<SubpixelPhaseHistogram>> phases(num_cameras, camera_phases);
   std::vector<std::vector<std::vector<BeadDetection>>> kept;  // per frame, for on_detections
   const auto record = [&](int64_t f, const std::vector<std::vector<BeadDetection>>& found) {
     if (on_detections) kept.push_back(found);
@@ -159,7 +160,7 @@ SessionTracks TrackSession(const Session& session, const Calibration& calibratio
         const int d = labels.labels[c][b];
         if (d < 0) continue;
         ++out.labelled_observations;
-        phases[2 * (c * num_colours + beads[b].colour) + b % 2].Add(found[c][d].centre_px);
+        phases[c][2 * beads[b].colour + b % 2].Add(found[c][d].centre_px);
         out.tracks[c].Set(f, 3 * static_cast<int>(b), found[c][d].centre_px.x());
         out.tracks[c].Set(f, 3 * static_cast<int>(b) + 1, found[c][d].centre_px.y());
         out.tracks[c].Set(f, 3 * static_cast<int>(b) + 2, found[c][d].confidence);
@@ -204,40 +205,21 @@ SessionTracks TrackSession(const Session& session, const Calibration& calibratio
   // The phase bias shows only over many frames, so it is removed once they
   // are all tracked (labelling does not need a tenth of a pixel).
   for (int c = 0; c < num_cameras; ++c) {
-    // A colour whose own correction is not reliable takes the camera's from
-    // all colours (four times the centres), if that one is.
-    SubpixelPhaseHistogram even(options.subpixel_phase), odd(options.subpixel_phase);
-    for (int k = 0; k < num_colours; ++k) {
-      even.Merge(phases[2 * (c * num_colours + k)]);
-      odd.Merge(phases[2 * (c * num_colours + k) + 1]);
-    }
-    const SubpixelPhaseEstimate pooled = EstimateSubpixelPhase(even, odd);
-    std::vector<SubpixelPhaseEstimate>& estimates = out.phase_corrections.emplace_back();
-    std::vector<SubpixelPhaseCorrection> corrections;
-    for (int k = 0; k < num_colours; ++k) {
-      const int h = 2 * (c * num_colours + k);
-      estimates.push_back(EstimateSubpixelPhase(phases[h], phases[h + 1]));
-      if (estimates.back().applied) {
-        estimates.back().source = "colour";
-      } else if (pooled.applied) {
-        estimates.back() = pooled;
-        estimates.back().source = "camera";
-      }
-      corrections.push_back(estimates.back().correction);
-    }
+    const std::vector<SubpixelPhaseEstimate>& estimates =
+        out.phase_corrections.emplace_back(EstimateSubpixelPhasePerColour(phases[c]));
     Trajectory& track = out.tracks[c];
     for (int64_t f = 0; f < num_frames; ++f) {
       for (size_t b = 0; b < beads.size(); ++b) {
         const int u = 3 * static_cast<int>(b);
         if (!track.IsValid(f, u)) continue;
         const Eigen::Vector2d p =
-            corrections[beads[b].colour].Apply(Eigen::Vector2d(track.value(f, u), track.value(f, u + 1)));
+            estimates[beads[b].colour].correction.Apply(Eigen::Vector2d(track.value(f, u), track.value(f, u + 1)));
         track.Set(f, u, p.x());
         track.Set(f, u + 1, p.y());
       }
     }
     for (std::vector<std::vector<BeadDetection>>& frame : kept) {
-      for (BeadDetection& d : frame[c]) d.centre_px = corrections[d.colour].Apply(d.centre_px);
+      for (BeadDetection& d : frame[c]) d.centre_px = estimates[d.colour].correction.Apply(d.centre_px);
     }
   }
   for (size_t f = 0; f < kept.size(); ++f) on_detections(static_cast<int64_t>(f), kept[f]);

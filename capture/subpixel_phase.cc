@@ -156,4 +156,25 @@ SubpixelPhaseEstimate EstimateSubpixelPhase(const SubpixelPhaseHistogram& half_a
   return estimate;
 }
 
+std::vector<SubpixelPhaseEstimate> EstimateSubpixelPhasePerColour(const std::vector<SubpixelPhaseHistogram>& halves) {
+  FACEWORK_CHECK(!halves.empty() && halves.size() % 2 == 0);
+  SubpixelPhaseHistogram even(halves[0].options()), odd(halves[0].options());
+  for (size_t h = 0; h < halves.size(); h += 2) {
+    even.Merge(halves[h]);
+    odd.Merge(halves[h + 1]);
+  }
+  const SubpixelPhaseEstimate pooled = EstimateSubpixelPhase(even, odd);
+  std::vector<SubpixelPhaseEstimate> estimates;
+  for (size_t h = 0; h < halves.size(); h += 2) {
+    estimates.push_back(EstimateSubpixelPhase(halves[h], halves[h + 1]));
+    if (estimates.back().applied) {
+      estimates.back().source = "colour";
+    } else if (pooled.applied) {
+      estimates.back() = pooled;
+      estimates.back().source = "camera";
+    }
+  }
+  return estimates;
+}
+
 }  // namespace facework

@@ -109,7 +109,8 @@ struct SubpixelPhaseEstimate {
   double noise_px = 0;   // its noise: half the RMS difference of the halves' corrections
   int64_t samples = 0;
   bool applied = false;
-  // What the caller estimated it from, e.g. "colour" or "camera" (TrackSession).
+  // What it was estimated from (EstimateSubpixelPhasePerColour): "colour"
+  // (that colour's beads), "camera" (every colour's) or "" (not applied).
   std::string source;
 };
 
@@ -119,6 +120,13 @@ struct SubpixelPhaseEstimate {
 // * noise_px (two independent halves' corrections differ by twice the noise
 // of one from all centres). The histograms must have the same options.
 SubpixelPhaseEstimate EstimateSubpixelPhase(const SubpixelPhaseHistogram& half_a, const SubpixelPhaseHistogram& half_b);
+
+// One camera's corrections per palette colour k, from halves[2 k] and
+// halves[2 k + 1] (two disjoint halves of that colour's beads; an even
+// count). A colour whose own estimate is not applied takes the one from every
+// colour's halves merged (four times the centres with four colours), if that
+// one is applied.
+std::vector<SubpixelPhaseEstimate> EstimateSubpixelPhasePerColour(const std::vector<SubpixelPhaseHistogram>& halves);
 
 }  // namespace facework
 

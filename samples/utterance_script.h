@@ -26,11 +26,12 @@ struct ScriptSegment {
   SpeechVector weight{};
   double tau_s = 0.05;
   // Per parameter, the interval where the dominance is at its full weight:
-  // the gestural segment, shortened on each side where this segment's weight
-  // exceeds its neighbour's, so that the two dominances cross exactly at the
-  // gestural boundary (see UtteranceScript::SpeechAt). It may be empty
-  // (start > end): a short, dominant gesture peaks below its full weight.
-  // Infinite outwards for the first and the last segment.
+  // the gestural segment with each edge moved (by up to 3 tau) so that the
+  // trajectory is midway between the two targets at the gestural boundary,
+  // or, where the targets hardly differ, so that the two dominances are
+  // equal there (see UtteranceScript::SpeechAt). It may be empty (start >
+  // end): a short, dominant gesture peaks below its full weight. Infinite
+  // outwards for the first and the last segment.
   SpeechVector plateau_start_s{};
   SpeechVector plateau_end_s{};
 };
@@ -60,11 +61,11 @@ struct UtteranceScript {
   //   F_k(t) = sum_s D_sk(t) T_sk / sum_s D_sk(t),
   //   D_sk(t) = w_sk                                 on s's plateau for k,
   //           = w_sk exp(-(d(t) / tau_s)^2)          at distance d(t) from it.
-  // The plateaus are placed so that at each gestural boundary the outgoing
-  // and the incoming dominances are equal on every parameter: the trajectory
-  // is midway between the two targets there (where only the two segments
-  // matter), which is where a movement's boundary is seen and where an HMM
-  // alignment puts it. With the plateau on the whole gestural segment
+  // The plateaus are placed so that at each gestural boundary the trajectory
+  // is midway between the outgoing and the incoming targets on every
+  // parameter where they differ (where they hardly differ, the two
+  // dominances are equal there), which is where a movement's boundary is
+  // seen and where an HMM alignment puts it. With the plateau on the whole gestural segment
   // instead, a heavy gesture (a bilabial's 0.95 on the lips against a
   // vowel's 0.3) would take over tau * sqrt(ln(w_in / w_out)), about 40 ms,
   // before its boundary, and its visible movement would outlast its segment.

@@ -139,6 +139,26 @@ TEST(SubpixelPhaseTest, BeadsThatHardlyMoveGiveNoCorrection) {
   EXPECT_FALSE(EstimateSubpixelPhase(both, none).applied);
 }
 
+TEST(SubpixelPhaseTest, AColourWithoutItsOwnCorrectionTakesTheCamerasOne) {
+  // Colour 0: many moving beads; colour 1: a few nearly still ones.
+  std::vector<SubpixelPhaseHistogram> halves(4);
+  AddBeads(120, 4.0, 11, &halves[0], &halves[1]);
+  AddBeads(30, 0.05, 13, &halves[2], &halves[3]);
+  const std::vector<SubpixelPhaseEstimate> e = EstimateSubpixelPhasePerColour(halves);
+  ASSERT_EQ(e.size(), 2u);
+  EXPECT_EQ(e[0].source, "colour");
+  EXPECT_EQ(e[0].correction.offsets_px(), EstimateSubpixelPhase(halves[0], halves[1]).correction.offsets_px());
+  EXPECT_EQ(e[1].source, "camera");
+  EXPECT_TRUE(e[1].applied);
+  EXPECT_EQ(e[1].samples, 150 * 500);
+  // Neither reliable: none.
+  std::vector<SubpixelPhaseHistogram> still(2);
+  AddBeads(30, 0.05, 13, &still[0], &still[1]);
+  const std::vector<SubpixelPhaseEstimate> none = EstimateSubpixelPhasePerColour(still);
+  EXPECT_EQ(none[0].source, "");
+  EXPECT_TRUE(none[0].correction.identity());
+}
+
 TEST(SubpixelPhaseTest, CorrectionIsPeriodicAndLinearBetweenBinCentres) {
   std::vector<double> x = {0.04, 0.0, -0.04, 0.0}, y = {0.0, 0.0, 0.0, 0.0};
   const SubpixelPhaseCorrection c(2.0, {x, y});
