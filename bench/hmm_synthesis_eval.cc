@@ -32,7 +32,9 @@
 #include "hmm/alignment.h"
 #include "hmm/delta_windows.h"
 #include "hmm/forward_backward.h"
+#include "hmm/global_variance.h"
 #include "hmm/hmm_training.h"
+#include "hmm/mlpg.h"
 #include "hmm/synthesis.h"
 #include "hmm/training_data.h"
 
@@ -141,6 +143,186 @@ void PrintRmseRow(const char* name, const Errors& e, const std::vector<std::stri
               static_cast<long long>(e.frames));
   if (e.skipped > 0) std::printf(", %d utterances skipped: %s", e.skipped, e.first_skip.c_str());
   std::printf(")\n");
+}
+
+// The HMM part of one static dimension's objective, from the per-frame
+// pdfs through ForEachWindowTap (the W of MLPG): r = W'U^-1 μ, the diagonal
+// of R = W'U^-1 W, and R c. Used by the HTS-style baseline below only.
+struct HmmTerms {
+  std::vector<double> r, diagonal;
+};
+
+HmmTerms HmmTermsOf(const FrameMatrix& means, const FrameMatrix& variances, const DeltaWindows& windows, int d) {
+  const int64_t T = means.rows(), dims = means.cols() / windows.num_windows();
+  HmmTerms h{std::vector<double>(static_cast<size_t>(T), 0.0), std::vector<double>(static_cast<size_t>(T), 0.0)};
+  for (int w = 0; w < windows.num_windows(); ++w) {
+    for (int64_t t = 0; t < T; ++t) {
+      const double variance = variances(t, w * dims + d);
+      if (std::isinf(variance)) continue;
+      const double precision = 1.0 / variance, mean = means(t, w * dims + d);
+      // The row's taps, summed per frame (clamped taps may repeat a frame).
+      std::map<int64_t, double> taps;
+      ForEachWindowTap(windows, w, t, T, [&](int64_t frame, double a) { taps[frame] += a; });
+      for (const auto& [frame, a] : taps) {
+        h.r[static_cast<size_t>(frame)] += precision * mean * a;
+        h.diagonal[static_cast<size_t>(frame)] += precision * a * a;
+      }
+    }
+  }
+  return h;
+}
+
+// R c for dimension d (R = W'U^-1 W applied as W' (U^-1 (W c))).
+std::vector<double> RTimes(const FrameMatrix& variances, const DeltaWindows& windows, int d,
+                           const std::vector<double>& c) {
+  const int64_t T = variances.rows(), dims = variances.cols() / windows.num_windows();
+  std::vector<double> out(c.size(), 0.0);
+  for (int w = 0; w < windows.num_windows(); ++w) {
+    for (int64_t t = 0; t < T; ++t) {
+      const double variance = variances(t, w * dims + d);
+      if (std::isinf(variance)) continue;
+      double o = 0.0;
+      ForEachWindowTap(windows, w, t, T, [&](int64_t frame, double a) { o += a * c[static_cast<size_t>(frame)]; });
+      ForEachWindowTap(windows, w, t, T,
+                       [&](int64_t frame, double a) { out[static_cast<size_t>(frame)] += a * o / variance; });
+    }
+  }
+  return out;
+}
+
+// The baseline: HTS_engine's generation with GV (HTS_PStream_gv_parmgen):
+// the MLPG trajectory scaled about its mean to the GV's mean variance, then
+// `steps` diagonal-Newton steps c_t -= s g_t / h_t (g the objective's
+// gradient, h its Hessian's diagonal) with HTS's step schedule (s = 0.1,
+// halved when the objective falls, times 1.2 when it rises), the objective
+// weighted as ours (ω = 1 / (W T)). steps = 0: the scaling alone.
+FrameMatrix HtsStyleGv(const FrameMatrix& mlpg, const FrameMatrix& means, const FrameMatrix& variances,
+                       const DeltaWindows& windows, const GlobalVariance& gv, int steps) {
+  FrameMatrix out = mlpg;
+  const int64_t T = mlpg.rows();
+  const double n = static_cast<double>(T), omega = 1.0 / (windows.num_windows() * n);
+  for (int d = 0; d < static_cast<int>(mlpg.cols()); ++d) {
+    std::vector<double> c(static_cast<size_t>(T));
+    for (int64_t t = 0; t < T; ++t) c[static_cast<size_t>(t)] = mlpg(t, d);
+    const auto mean_variance = [&](double* m, double* v) {
+      *m = 0, *v = 0;
+      for (const double x : c) *m += x / n;
+      for (const double x : c) *v += (x - *m) * (x - *m) / n;
+    };
+    double m = 0, v = 0;
+    mean_variance(&m, &v);
+    if (v <= 0 || T < 2) continue;
+    const double ratio = std::sqrt(gv.mean(d) / v);
+    for (double& x : c) x = ratio * (x - m) + m;
+    const HmmTerms terms = HmmTermsOf(means, variances, windows, d);
+    const double precision = 1.0 / gv.variance(d), mu = gv.mean(d);
+    double step = 0.1, previous = 0.0;
+    for (int i = 0; i < steps; ++i) {
+      mean_variance(&m, &v);
+      const std::vector<double> rc = RTimes(variances, windows, d, c);
+      double objective = -0.5 * precision * (v - mu) * (v - mu);
+      for (size_t t = 0; t < c.size(); ++t) objective += omega * c[t] * (terms.r[t] - 0.5 * rc[t]);
+      if (i > 0) step *= objective < previous ? 0.5 : 1.2;
+      previous = objective;
+      std::vector<double> move(c.size());
+      for (size_t t = 0; t < c.size(); ++t) {
+        const double e = c[t] - m;
+        const double g = omega * (terms.r[t] - rc[t]) - precision * (v - mu) * 2.0 * e / n;
+        const double h =
+            -omega * terms.diagonal[t] - precision * 2.0 / (n * n) * ((n - 1) * (v - mu) + 2.0 * e * e);
+        move[t] = -step * g / h;
+      }
+      for (size_t t = 0; t < c.size(); ++t) c[t] += move[t];
+    }
+    for (int64_t t = 0; t < T; ++t) out(t, d) = c[static_cast<size_t>(t)];
+  }
+  return out;
+}
+
+// Test synthesis (ML DP durations, acoustic segments) generated four ways
+// with the GV learnt on the training utterances: RMSE, the ratio of the
+// generated to the original variance per channel (each summed over the
+// utterances),
+// the GV objective summed over utterances and channels, and the time of the
+// generation step alone.
+void GlobalVarianceComparison(const std::vector<CorpusUtterance>& train, const std::vector<CorpusUtterance>& test,
+                              const HmmModelSet& set, const std::vector<std::string>& channels) {
+  const DeltaWindows windows;
+  const GlobalVariance gv = EstimateGlobalVariance(DataOf(train), channels);
+  const char* names[4] = {"MLPG (no GV)", "HTS-style: scaled to the GV mean", "HTS-style: scaled + 5 steps",
+                          "ours: scaled + Newton to the maximum"};
+  Errors errors[4];
+  std::vector<double> generated_variance[4];  // summed over the utterances
+  std::vector<double> original_variance;
+  double objective[4] = {}, seconds[4] = {};
+  int utterances = 0;
+  int64_t newton_iterations = 0, dimensions = 0;
+  const ModelLookup lookup = CentralPhoneLookup(set);
+  for (const CorpusUtterance& u : test) {
+    SynthesisResult r;
+    try {
+      r = Synthesize(u.data.segments, set, lookup, windows, u.time_base, channels);
+    } catch (const Error&) {
+      continue;
+    }
+    ++utterances;
+    FrameMatrix generated[4];
+    seconds[0] += SecondsOf([&] { generated[0] = GenerateParameters(r.means, r.variances, windows); });
+    seconds[1] += SecondsOf([&] { generated[1] = HtsStyleGv(generated[0], r.means, r.variances, windows, gv, 0); });
+    seconds[2] += SecondsOf([&] { generated[2] = HtsStyleGv(generated[0], r.means, r.variances, windows, gv, 5); });
+    GvGenerationReport report;
+    seconds[3] += SecondsOf(
+        [&] { generated[3] = GenerateParametersWithGv(r.means, r.variances, windows, gv, {}, {}, &report); });
+    for (const int i : report.iterations) newton_iterations += i;
+    dimensions += static_cast<int64_t>(report.iterations.size());
+    // The original's variance over the valid frames.
+    if (original_variance.empty()) original_variance.assign(channels.size(), 0.0);
+    std::vector<double>& original = original_variance;
+    {
+      std::vector<double> column;
+      for (size_t c = 0; c < channels.size(); ++c) {
+        column.clear();
+        for (int64_t t = 0; t < u.data.num_frames(); ++t) {
+          if (u.data.valid[static_cast<size_t>(t)]) column.push_back(u.data.features(t, static_cast<Eigen::Index>(c)));
+        }
+        double m = 0;
+        for (const double x : column) m += x / static_cast<double>(column.size());
+        for (const double x : column) original[c] += (x - m) * (x - m) / static_cast<double>(column.size());
+      }
+    }
+    for (int k = 0; k < 4; ++k) {
+      Trajectory trajectory(u.time_base, channels, generated[k].rows());
+      for (int64_t t = 0; t < generated[k].rows(); ++t) trajectory.SetFrame(t, generated[k].row(t).transpose());
+      AddErrors(u.data, trajectory, &errors[k]);
+      const Eigen::VectorXd v = TrajectoryVariance(generated[k]);
+      if (generated_variance[k].empty()) generated_variance[k].assign(channels.size(), 0.0);
+      for (size_t c = 0; c < channels.size(); ++c) {
+        generated_variance[k][c] += v(static_cast<Eigen::Index>(c));
+        objective[k] += GvObjective(generated[k], static_cast<int>(c), r.means, r.variances, windows, gv);
+      }
+    }
+  }
+  std::printf("\ngeneration with global variance (Toda & Tokuda 2007; GV of %lld training utterances), %d test "
+              "utterances, acoustic segments, ML DP state durations\n",
+              static_cast<long long>(gv.num_utterances), utterances);
+  std::printf("%-38s %9s  %-*s %14s %9s\n", "generation", "RMSE", static_cast<int>(8 * channels.size()),
+              "variance generated / original, per channel", "GV objective", "ms");
+  for (int k = 0; k < 4; ++k) {
+    double total = 0;
+    for (const double x : errors[k].sum_squares) total += x;
+    std::printf("%-38s %9.5f ", names[k],
+                std::sqrt(total / static_cast<double>(errors[k].frames * static_cast<int64_t>(channels.size()))));
+    std::string ratios;
+    for (size_t c = 0; c < channels.size(); ++c) {
+      char text[32];
+      std::snprintf(text, sizeof text, " %7.3f", generated_variance[k][c] / original_variance[c]);
+      ratios += text;
+    }
+    std::printf(" %-*s %14.4f %9.2f\n", static_cast<int>(8 * channels.size()), ratios.c_str(), objective[k],
+                1e3 * seconds[k]);
+  }
+  std::printf("ours: %.1f Newton iterations per dimension on average\n",
+              static_cast<double>(newton_iterations) / static_cast<double>(std::max<int64_t>(dimensions, 1)));
 }
 
 struct OffsetStats {
@@ -258,6 +440,8 @@ int Run(int argc, char** argv) {
     PrintRmseRow(name, e, corpus.channels);
   }
   std::printf("synthesis of the %zu rows above: %.2f s\n", size_t{5}, synth_s);
+
+  GlobalVarianceComparison(corpus.train, corpus.test, ci, corpus.channels);
 
   const HmmEvaluator evaluator(ci);
   for (const AlignmentMode mode : {AlignmentMode::kFree, AlignmentMode::kFreeWithDurations}) {

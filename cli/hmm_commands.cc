@@ -30,6 +30,7 @@
 #include "core/trajectory_io.h"
 #include "fitting/articulatory_model.h"
 #include "hmm/decision_tree_io.h"
+#include "hmm/global_variance.h"
 #include "hmm/hmm_binary_io.h"
 #include "hmm/htk_mmf_io.h"
 #include "hmm/phasing_training.h"
@@ -61,6 +62,7 @@ struct HmmFlags {
   bool binary = false;              // models.fwhmm instead of the text MMFs
   std::string bead_model;           // evaluate: an articulatory model, for RMSE in mm
   bool hsmm = false;                // align: with the state durations
+  bool gv = false;                  // synthesize, evaluate: generation with global variance
   int iterations = 3;
   double mdl_factor = 1.0;
 };
@@ -174,9 +176,12 @@ PhasingTrainingOptions LoopOptions(const HmmFlags& f, const LoadedCorpus& corpus
   return options;
 }
 
-void SaveModels(const PhasedModels& models, const LoadedCorpus& corpus, int min_segment_frames, bool with_phasing,
-                bool binary, const fs::path& folder) {
+void SaveModels(const PhasedModels& models, const LoadedCorpus& corpus, const std::vector<TrainingUtterance>& train,
+                int min_segment_frames, bool with_phasing, bool binary, const fs::path& folder) {
   CreateFolders(folder);
+  // The GV of the training utterances, for generation with global variance
+  // (synthesize --gv); HTS keeps it beside the models likewise.
+  EstimateGlobalVariance(train, corpus.channels).Save(folder / "gv.json");
   // A folder switched between storages keeps no stale model files.
   for (const char* name : {"cmp.mmf", "dur.mmf", "models.fwhmm"}) fs::remove(folder / name);
   if (binary) {
@@ -204,6 +209,7 @@ struct LoadedModels {
   double frame_period_s = 0.01;
   int min_segment_frames = 3;
   bool has_phasing = false;
+  std::optional<GlobalVariance> global_variance;  // gv.json, when the folder has one
 };
 
 LoadedModels LoadModels(const fs::path& folder) {
@@ -240,6 +246,7 @@ LoadedModels LoadModels(const fs::path& folder) {
   if (loaded.models.context_dependent) loaded.models.trees = ReadStateTyingTrees(folder / "trees.inf");
   loaded.has_phasing = fs::exists(folder / "phasing_model.json");
   if (loaded.has_phasing) loaded.models.phasing = PhasingModel::Load(folder / "phasing_model.json");
+  if (fs::exists(folder / "gv.json")) loaded.global_variance = GlobalVariance::Load(folder / "gv.json");
   return loaded;
 }
 
@@ -263,7 +270,7 @@ void RunTrain(const HmmFlags& f) {
   std::vector<std::string> warnings;
   const PhasedModels models = TrainOnBoundaries(train, options, &warnings);
   for (const std::string& w : warnings) Say(f.common, "warning: " + w);
-  SaveModels(models, corpus, options.min_segment_frames, false, f.binary, f.models);
+  SaveModels(models, corpus, train, options.min_segment_frames, false, f.binary, f.models);
   Say(f.common, StrCat("train: ", train.size(), " utterances, ", models.set.models.size(), " models, ",
                        models.set.states.size(), " states (", models.context_dependent ? "tied triphones" : "phones",
                        ") on the acoustic boundaries -> ", f.models));
@@ -284,7 +291,7 @@ void RunPhase(const HmmFlags& f) {
   const std::vector<TrainingUtterance> train = TrainingSet(corpus);
   const PhasingTrainingResult result = TrainPhasingModel(train, options);
   for (const std::string& w : result.warnings) Say(f.common, "warning: " + w);
-  SaveModels(result.models, corpus, options.min_segment_frames, true, f.binary, f.models);
+  SaveModels(result.models, corpus, train, options.min_segment_frames, true, f.binary, f.models);
   std::string csv = "iteration,train_rmse,relative_change,mean_delay_ms,mean_abs_delay_ms,seconds\n";
   for (const PhasingIteration& it : result.iterations) {
     csv += StrCat(it.iteration, ",", it.train_rmse, ",", it.relative_change, ",", it.mean_delay_ms, ",",
@@ -330,12 +337,29 @@ void RunAlign(const HmmFlags& f) {
                        " utterances aligned without constraints -> ", f.out, "/<id>.TextGrid (tiers phones, states)"));
 }
 
+// Plain MLPG, or with --gv generation with the models' global variance.
+SynthesisOptions GenerationOptions(const HmmFlags& f, const LoadedModels& m) {
+  SynthesisOptions options;
+  if (!f.gv) return options;
+  if (!m.global_variance) {
+    throw Error(StrCat((fs::path(f.models) / "gv.json").string(),
+                       ": not found; --gv needs the global variance that facework train and phase write (train again)"));
+  }
+  if (m.global_variance->channels != m.channels) {
+    throw Error(StrCat((fs::path(f.models) / "gv.json").string(), ": channels ", Join(m.global_variance->channels, ", "),
+                       ", expected the models' ", Join(m.channels, ", ")));
+  }
+  options.global_variance = m.global_variance;
+  return options;
+}
+
 void RunSynthesize(const HmmFlags& f) {
   if (f.out.empty()) throw Error("synthesize: --out is required");
   const LoadedCorpus corpus = LoadCorpus(f);
   LoadedModels m = LoadModels(f.models);
   CheckChannels(m, corpus);
   const bool phased = m.has_phasing && !f.no_phasing;
+  const SynthesisOptions generation = GenerationOptions(f, m);
   const std::vector<const CorpusUtterance*> selected = Select(corpus, f.set);
   std::vector<std::vector<LabelledSegment>> labels;
   for (const CorpusUtterance* u : selected) labels.push_back(u->data.segments);
@@ -343,12 +367,13 @@ void RunSynthesize(const HmmFlags& f) {
   CreateFolders(f.out);
   for (const CorpusUtterance* u : selected) {
     const SynthesisResult r = SynthesizePhased(u->data.id, u->data.segments, m.models, phased, m.frame_period_s,
-                                               m.min_segment_frames, DeltaWindows(), u->time_base, m.channels);
+                                               m.min_segment_frames, DeltaWindows(), u->time_base, m.channels,
+                                               generation);
     WriteTrajectoryBinary(r.parameters, fs::path(f.out) / (u->data.id + ".ftraj"));
   }
   Say(f.common, StrCat("synthesize: ", selected.size(), " ", f.set, " utterances from ",
-                       phased ? "acoustic labels + the phasing model's lags" : "the acoustic labels", " -> ", f.out,
-                       "/<id>.ftraj"));
+                       phased ? "acoustic labels + the phasing model's lags" : "the acoustic labels",
+                       f.gv ? " with global variance" : "", " -> ", f.out, "/<id>.ftraj"));
 }
 
 void RunEvaluate(const HmmFlags& f) {
@@ -369,6 +394,7 @@ void RunEvaluate(const HmmFlags& f) {
       throw Error(StrCat(f.bead_model, ": ", e.what()));
     }
   }
+  const SynthesisOptions generation = GenerationOptions(f, m);
   std::vector<bool> modes = {false};
   if (m.has_phasing && !f.no_phasing) modes.push_back(true);
   for (const bool phased : modes) {
@@ -377,7 +403,8 @@ void RunEvaluate(const HmmFlags& f) {
     double bead_sse = 0;  // [m^2] x frames
     for (const CorpusUtterance* u : selected) {
       const SynthesisResult r = SynthesizePhased(u->data.id, u->data.segments, m.models, phased, m.frame_period_s,
-                                                 m.min_segment_frames, DeltaWindows(), u->time_base, m.channels);
+                                                 m.min_segment_frames, DeltaWindows(), u->time_base, m.channels,
+                                                 generation);
       const int64_t used = AddSquaredErrors(u->data, r.parameters, &sse);
       frames += used;
       if (beads) {
@@ -395,7 +422,8 @@ void RunEvaluate(const HmmFlags& f) {
       per_channel += (c == 0 ? "" : ", ") + std::string(text);
     }
     char line[128];
-    std::snprintf(line, sizeof line, "evaluate: %s, %zu %s utterances, RMSE %.5f", phased ? "phased" : "acoustic",
+    std::snprintf(line, sizeof line, "evaluate: %s%s, %zu %s utterances, RMSE %.5f", phased ? "phased" : "acoustic",
+                  f.gv ? " with global variance" : "",
                   selected.size(), f.set.c_str(), std::sqrt(total / static_cast<double>(frames * sse.size())));
     std::string mm;
     if (beads) {
@@ -467,6 +495,9 @@ void AddHmmCommands(CLI::App* app) {
     c->add_option("--out", f->out, "Folder for <id>.ftraj")->required();
     c->add_option("--set", f->set, "Utterances: train, test (default) or all");
     c->add_flag("--no-phasing", f->no_phasing, "Ignore the phasing model: synthesise on the acoustic boundaries");
+    c->add_flag("--gv", f->gv,
+                "Generation with global variance (the models' gv.json): trajectories as varied as the training "
+                "data, at some cost in RMSE");
     c->callback([f]() { RunSynthesize(*f); });
   }
   {
@@ -475,6 +506,7 @@ void AddHmmCommands(CLI::App* app) {
     AddCorpusOptions(c, f.get(), false);
     c->add_option("--set", f->set, "Utterances: train, test (default) or all");
     c->add_flag("--no-phasing", f->no_phasing, "Only the acoustic boundaries");
+    c->add_flag("--gv", f->gv, "Generation with global variance (the models' gv.json)");
     c->add_option("--bead-model", f->bead_model,
                   "An articulatory model (model.json of `facework pca`, parameters named as the channels): also "
                   "the RMS distance on its beads [mm]");

@@ -7,6 +7,7 @@ facework_add_library(hmm
     decision_tree_io.cc
     delta_windows.cc
     forward_backward.cc
+    global_variance.cc
     hmm_binary_io.cc
     hmm_model.cc
     hmm_statistics.cc

@@ -9,8 +9,10 @@
 #include "core/error.h"
 #include "core/parallel.h"
 #include "core/strings.h"
+#include "hmm/mlpg_band.h"
 
 namespace facework {
+namespace mlpg_internal {
 namespace {
 
 // Names column w D + d of the feature layout for messages.
@@ -19,6 +21,8 @@ std::string ElementName(int64_t t, int64_t column, int64_t dims) {
   return StrCat("frame ", t, ", ", w == 0 ? std::string("static") : StrCat("window ", w), " of dimension ",
                 column % dims, " (column ", column, ")");
 }
+
+}  // namespace
 
 void CheckInputs(const FrameMatrix& means, const FrameMatrix& variances, const DeltaWindows& windows) {
   windows.Check();
@@ -48,19 +52,7 @@ void CheckInputs(const FrameMatrix& means, const FrameMatrix& variances, const D
   }
 }
 
-// The normal equations of one static dimension: R = W'U^-1 W in the band,
-// R(t, t + j) at band[t (p + 1) + j] for j = 0..p, and rhs = W'U^-1 μ.
-// Reused from one dimension to the next (fresh pages are costly).
-struct NormalEquations {
-  std::vector<double> band;
-  std::vector<double> rhs;
-  std::vector<int64_t> tap_frames;
-  std::vector<double> tap_coefficients;
-};
 
-// Accumulates the normal equations of dimension d: the row of W for window w
-// at frame t adds prec a a' to R and prec μ a to rhs, where a holds the
-// window's taps (ForEachWindowTap).
 void Accumulate(const FrameMatrix& means, const FrameMatrix& variances, const DeltaWindows& windows,
                 const MlpgOptions& options, int64_t dims, int64_t d, NormalEquations* e) {
   const int64_t num_frames = means.rows();
@@ -98,17 +90,10 @@ void Accumulate(const FrameMatrix& means, const FrameMatrix& variances, const De
   }
 }
 
-// Solves R c = rhs for dimension d by L D L' in the band, overwriting the
-// band with d_t at j = 0 and L(t + j, t) at j > 0 (the scheme of HTS_engine's
-// HTS_PStream_ldl_factorization), then substituting forwards and backwards.
-// Writes column d of *out.
-void FactorAndSolve(NormalEquations* equations, int64_t p, const MlpgOptions& options, int64_t d, FrameMatrix* out) {
-  const int64_t num_frames = out->rows();
+bool TryFactorBand(std::vector<double>* band_in, int64_t p, double singular_tolerance, BandPivot* failure) {
+  std::vector<double>& band = *band_in;
   const int64_t stride = p + 1;
-  std::vector<double>& band = equations->band;
-  std::vector<double>& rhs = equations->rhs;
-
-  // LDL' in the band.
+  const int64_t num_frames = static_cast<int64_t>(band.size()) / stride;
   for (int64_t t = 0; t < num_frames; ++t) {
     double* row = &band[t * stride];
     const double diagonal = row[0];
@@ -116,13 +101,9 @@ void FactorAndSolve(NormalEquations* equations, int64_t p, const MlpgOptions& op
       const double* previous = &band[(t - i) * stride];
       row[0] -= previous[i] * previous[i] * previous[0];
     }
-    if (!(row[0] > options.singular_tolerance * diagonal) || diagonal <= 0.0) {
-      throw Error(diagonal <= 0.0
-                      ? StrCat("MLPG: dimension ", d, ": frame ", t,
-                               " is not constrained by any unmasked element (all its windows have infinite variance)")
-                      : StrCat("MLPG: dimension ", d, ": W'U^-1 W is singular (pivot ", row[0], " at frame ", t,
-                               " against a diagonal of ", diagonal,
-                               "); the unmasked elements do not determine the trajectory, e.g. no static element"));
+    if (!(row[0] > singular_tolerance * diagonal) || diagonal <= 0.0) {
+      if (failure != nullptr) *failure = {t, row[0], diagonal};
+      return false;
     }
     for (int64_t i = 1; i <= p; ++i) {
       for (int64_t j = 1; i + j <= p && j <= t; ++j) {
@@ -132,18 +113,51 @@ void FactorAndSolve(NormalEquations* equations, int64_t p, const MlpgOptions& op
       row[i] /= row[0];
     }
   }
+  return true;
+}
+
+void FactorBand(std::vector<double>* band, int64_t p, double singular_tolerance, int64_t d) {
+  BandPivot f;
+  if (TryFactorBand(band, p, singular_tolerance, &f)) return;
+  throw Error(f.diagonal <= 0.0
+                  ? StrCat("MLPG: dimension ", d, ": frame ", f.frame,
+                           " is not constrained by any unmasked element (all its windows have infinite variance)")
+                  : StrCat("MLPG: dimension ", d, ": W'U^-1 W is singular (pivot ", f.pivot, " at frame ", f.frame,
+                           " against a diagonal of ", f.diagonal,
+                           "); the unmasked elements do not determine the trajectory, e.g. no static element"));
+}
+
+void SolveFactoredBand(const std::vector<double>& band, int64_t p, std::vector<double>* x_in) {
+  std::vector<double>& x = *x_in;
+  const int64_t stride = p + 1;
+  const int64_t num_frames = static_cast<int64_t>(x.size());
   // Forward substitution L g = b, then backward L' c = D^-1 g.
   for (int64_t t = 0; t < num_frames; ++t) {
-    for (int64_t i = 1; i <= p && i <= t; ++i) rhs[t] -= band[(t - i) * stride + i] * rhs[t - i];
+    for (int64_t i = 1; i <= p && i <= t; ++i) x[t] -= band[(t - i) * stride + i] * x[t - i];
   }
   for (int64_t t = num_frames - 1; t >= 0; --t) {
-    double c = rhs[t] / band[t * stride];
-    for (int64_t i = 1; i <= p && t + i < num_frames; ++i) c -= band[t * stride + i] * (*out)(t + i, d);
-    (*out)(t, d) = c;
+    double c = x[t] / band[t * stride];
+    for (int64_t i = 1; i <= p && t + i < num_frames; ++i) c -= band[t * stride + i] * x[t + i];
+    x[t] = c;
   }
 }
 
-}  // namespace
+void MultiplyBand(const std::vector<double>& band, int64_t p, const std::vector<double>& x, std::vector<double>* y_out) {
+  std::vector<double>& y = *y_out;
+  const int64_t stride = p + 1;
+  const int64_t num_frames = static_cast<int64_t>(x.size());
+  y.assign(x.size(), 0.0);
+  for (int64_t t = 0; t < num_frames; ++t) {
+    const double* row = &band[t * stride];
+    y[t] += row[0] * x[t];
+    for (int64_t i = 1; i <= p && t + i < num_frames; ++i) {
+      y[t] += row[i] * x[t + i];
+      y[t + i] += row[i] * x[t];
+    }
+  }
+}
+
+}  // namespace mlpg_internal
 
 void MlpgOptions::Check() const {
   if (!(singular_tolerance > 0.0 && singular_tolerance < 1.0)) {
@@ -154,7 +168,7 @@ void MlpgOptions::Check() const {
 FrameMatrix GenerateParameters(const FrameMatrix& means, const FrameMatrix& variances, const DeltaWindows& windows,
                                const MlpgOptions& options) {
   options.Check();
-  CheckInputs(means, variances, windows);
+  mlpg_internal::CheckInputs(means, variances, windows);
   const int64_t dims = means.cols() / windows.num_windows();
   FrameMatrix out = FrameMatrix::Zero(means.rows(), dims);
   if (means.rows() == 0) return out;
@@ -167,11 +181,13 @@ FrameMatrix GenerateParameters(const FrameMatrix& means, const FrameMatrix& vari
   const int64_t chunks = std::min<int64_t>(ResolveNumThreads(options.num_threads), dims);
   std::vector<std::exception_ptr> errors(static_cast<size_t>(dims));
   ParallelFor(0, chunks, static_cast<int>(chunks), [&](int64_t chunk) {
-    NormalEquations equations;
+    mlpg_internal::NormalEquations equations;
     for (int64_t d = chunk; d < dims; d += chunks) {
       try {
-        Accumulate(means, variances, windows, options, dims, d, &equations);
-        FactorAndSolve(&equations, p, options, d, &out);
+        mlpg_internal::Accumulate(means, variances, windows, options, dims, d, &equations);
+        mlpg_internal::FactorBand(&equations.band, p, options.singular_tolerance, d);
+        mlpg_internal::SolveFactoredBand(equations.band, p, &equations.rhs);
+        for (int64_t t = 0; t < means.rows(); ++t) out(t, d) = equations.rhs[static_cast<size_t>(t)];
       } catch (...) {
         errors[d] = std::current_exception();
       }

@@ -159,7 +159,11 @@ std::vector<int64_t> AllocateDurationsMl(const std::vector<DurationGaussian>& du
   return frames;
 }
 
-void SynthesisOptions::Check() const { mlpg.Check(); }
+void SynthesisOptions::Check() const {
+  mlpg.Check();
+  gv.Check();
+  if (global_variance) global_variance->Check();
+}
 
 SynthesisResult Synthesize(const std::vector<LabelledSegment>& segments, const HmmModelSet& set,
                            const ModelLookup& lookup, const DeltaWindows& windows, const TimeBase& time_base,
@@ -227,7 +231,14 @@ SynthesisResult Synthesize(const std::vector<LabelledSegment>& segments, const H
       }
     }
   }
-  const FrameMatrix statics = GenerateParameters(result.means, result.variances, windows, options.mlpg);
+  if (options.global_variance && options.global_variance->channels != channel_names) {
+    throw Error(StrCat("synthesis: the global variance is of channels ", Join(options.global_variance->channels, ", "),
+                       ", expected ", Join(channel_names, ", ")));
+  }
+  const FrameMatrix statics =
+      options.global_variance ? GenerateParametersWithGv(result.means, result.variances, windows,
+                                                         *options.global_variance, options.gv, options.mlpg)
+                              : GenerateParameters(result.means, result.variances, windows, options.mlpg);
   result.parameters = Trajectory(time_base, channel_names, num_frames);
   for (int64_t t = 0; t < num_frames; ++t) result.parameters.SetFrame(t, statics.row(t).transpose());
   return result;

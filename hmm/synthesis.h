@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -10,6 +11,7 @@
 #include "core/trajectory.h"
 #include "hmm/alignment.h"
 #include "hmm/delta_windows.h"
+#include "hmm/global_variance.h"
 #include "hmm/hmm_model.h"
 #include "hmm/mlpg.h"
 #include "hmm/training_data.h"
@@ -78,6 +80,11 @@ struct SynthesisOptions {
   DurationAllocation allocation = DurationAllocation::kMaximumLikelihood;
   // Parameter generation (boundary convention, threads).
   MlpgOptions mlpg;
+  // When set, generation considers global variance
+  // (GenerateParametersWithGv(), options gv) instead of plain MLPG; its
+  // dimensions must be the channels'.
+  std::optional<GlobalVariance> global_variance;
+  GvGenerationOptions gv;
 
   // Throws facework::Error naming the bad field.
   void Check() const;

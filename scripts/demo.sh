@@ -11,9 +11,11 @@ echo "== facework demo: outputs in $OUT"
 "$FACEWORK" synth session "$OUT/session"
 "$FACEWORK" synth corpus "$OUT/corpus"
 "$FACEWORK" run --session "$OUT/session"
-# The HMM stage on the corpus: the phasing loop, then synthesis evaluated.
+# The HMM stage on the corpus: the phasing loop, then synthesis evaluated,
+# with plain MLPG and with global variance.
 "$FACEWORK" phase "$OUT/corpus" --models "$OUT/corpus/models"
 "$FACEWORK" evaluate "$OUT/corpus" --models "$OUT/corpus/models"
+"$FACEWORK" evaluate "$OUT/corpus" --models "$OUT/corpus/models" --gv
 cat <<SUMMARY
 == done
    session (what a real recording holds): $OUT/session
@@ -22,7 +24,7 @@ cat <<SUMMARY
      audio, labels: $OUT/session/audio/ $OUT/session/labels/
      ground truth:  $OUT/session/ground_truth/ (never read by the pipeline)
    corpus for the HMM stage:          $OUT/corpus
-     trained models, phasing model:      $OUT/corpus/models/ (cmp.mmf dur.mmf trees.inf phasing_model.json)
+     trained models, phasing model:      $OUT/corpus/models/ (cmp.mmf dur.mmf trees.inf phasing_model.json gv.json)
    pipeline outputs:                  $OUT/session/derived/
      calibration, 2-D tracks, 3-D beads: calibration.json tracks/ beads_3d*.ftraj beads.c3d
      head pose, fitted mesh, model:      head_pose.ftraj face_fitted.obj model.json

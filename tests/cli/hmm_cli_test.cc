@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "fitting/articulatory_model.h"
+#include "hmm/global_variance.h"
 #include "hmm/hmm_binary_io.h"
 #include "hmm/htk_mmf_io.h"
 #include "tests/cli/cli_test_util.h"
@@ -40,7 +41,7 @@ TEST_F(HmmCli, PhaseThenEvaluateAlignAndSynthesize) {
   const RunResult phase = RunFacework("phase " + corpus + " --models " + models + " --iterations 2");
   ASSERT_EQ(phase.status, 0) << phase.out;
   EXPECT_NE(phase.out.find("iteration 1"), std::string::npos) << phase.out;
-  for (const char* f : {"models.json", "cmp.mmf", "dur.mmf", "trees.inf", "phasing_model.json"}) {
+  for (const char* f : {"models.json", "cmp.mmf", "dur.mmf", "trees.inf", "phasing_model.json", "gv.json"}) {
     EXPECT_TRUE(fs::exists(*dir_ / "models" / f)) << f;
   }
   // The model file is an HTK MMF that reads back.
@@ -127,6 +128,37 @@ TEST_F(HmmCli, EvaluatesOnTheBeadsOfAModel) {
   EXPECT_EQ(bad.status, 1) << bad.out;
   EXPECT_NE(bad.out.find("other.json"), std::string::npos) << bad.out;
   EXPECT_NE(bad.out.find("tongue_tip"), std::string::npos) << bad.out;
+}
+
+// train writes the training utterances' global variance; --gv generates with
+// it (a different RMSE than plain MLPG) and says so; a folder without gv.json
+// is named.
+TEST_F(HmmCli, GenerationWithGlobalVariance) {
+  const std::string corpus = (*dir_ / "corpus").string();
+  const fs::path models = *dir_ / "models_gv";
+  ASSERT_EQ(RunFacework("train " + corpus + " --ci --models " + models.string()).status, 0);
+  ASSERT_TRUE(fs::exists(models / "gv.json"));
+  const GlobalVariance gv = GlobalVariance::Load(models / "gv.json");
+  EXPECT_EQ(gv.num_utterances, 35);
+  const RunResult plain = RunFacework("evaluate " + corpus + " --no-phasing --models " + models.string());
+  const RunResult with_gv = RunFacework("evaluate " + corpus + " --no-phasing --gv --models " + models.string());
+  ASSERT_EQ(plain.status, 0) << plain.out;
+  ASSERT_EQ(with_gv.status, 0) << with_gv.out;
+  EXPECT_NE(with_gv.out.find("acoustic with global variance"), std::string::npos) << with_gv.out;
+  const auto rmse = [](const std::string& out) {
+    const size_t at = out.find("RMSE ");
+    return at == std::string::npos ? 0.0 : std::stod(out.substr(at + 5));
+  };
+  EXPECT_GT(rmse(plain.out), 0.0);
+  EXPECT_NE(rmse(plain.out), rmse(with_gv.out));
+  const RunResult synth = RunFacework("synthesize " + corpus + " --gv --models " + models.string() + " --out " +
+                                      (*dir_ / "synth_gv").string());
+  ASSERT_EQ(synth.status, 0) << synth.out;
+  EXPECT_NE(synth.out.find("with global variance"), std::string::npos) << synth.out;
+  fs::remove(models / "gv.json");
+  const RunResult missing = RunFacework("evaluate " + corpus + " --gv --models " + models.string());
+  EXPECT_EQ(missing.status, 1) << missing.out;
+  EXPECT_NE(missing.out.find("gv.json: not found"), std::string::npos) << missing.out;
 }
 
 TEST_F(HmmCli, BadInputIsOneLine) {

@@ -167,6 +167,26 @@ TEST(Synthesize, SmoothTrajectoryIsTheMlpgSolution) {
   EXPECT_LT(r.parameters.value(7, 0), 3.0 - 0.1);
 }
 
+TEST(Synthesize, GlobalVarianceIsGenerationWithGv) {
+  const HmmModelSet set = PreciseModels(0.5);
+  const std::vector<LabelledSegment> segments = {{"p", 0, 7}, {"q", 7, 15}, {"p", 15, 24}};
+  const SynthesisResult plain = Synthesize(segments, set, CentralPhoneLookup(set), DeltaWindows(), TimeBase(), {"c"});
+  const double v_plain = TrajectoryVariance(plain.parameters.values())(0);
+  SynthesisOptions options;
+  options.global_variance = GlobalVariance();
+  options.global_variance->channels = {"c"};
+  options.global_variance->mean = Eigen::VectorXd::Constant(1, 1.5 * v_plain);
+  options.global_variance->variance = Eigen::VectorXd::Constant(1, 0.01 * v_plain * v_plain);
+  const SynthesisResult gv =
+      Synthesize(segments, set, CentralPhoneLookup(set), DeltaWindows(), TimeBase(), {"c"}, options);
+  const FrameMatrix expected = GenerateParametersWithGv(gv.means, gv.variances, DeltaWindows(), *options.global_variance);
+  for (int64_t t = 0; t < 24; ++t) EXPECT_EQ(gv.parameters.value(t, 0), expected(t, 0));
+  EXPECT_GT(TrajectoryVariance(gv.parameters.values())(0), 1.3 * v_plain);
+  options.global_variance->channels = {"jaw"};
+  EXPECT_ERROR_CONTAINS(Synthesize(segments, set, CentralPhoneLookup(set), DeltaWindows(), TimeBase(), {"c"}, options),
+                        "the global variance is of channels jaw, expected c");
+}
+
 TEST(Synthesize, LookupIsReplaceable) {
   const HmmModelSet set = PreciseModels(1e-10);
   const std::vector<LabelledSegment> segments = {{"anything", 0, 9}};
