@@ -406,11 +406,15 @@ int Run(int argc, char** argv) {
     std::string name;
     bool cd;
     GesturalBoundaryMode mode;
+    bool tie_durations = true;
   };
+  // The last run is the default one without the duration tree: its
+  // baseline.
   std::vector<Run> runs = {{"CD, predicted lags", true, GesturalBoundaryMode::kPredictedLags},
-                                 {"CD, alignment", true, GesturalBoundaryMode::kAlignment},
-                                 {"CI, predicted lags", false, GesturalBoundaryMode::kPredictedLags},
-                                 {"CI, alignment", false, GesturalBoundaryMode::kAlignment}};
+                           {"CD, alignment", true, GesturalBoundaryMode::kAlignment},
+                           {"CI, predicted lags", false, GesturalBoundaryMode::kPredictedLags},
+                           {"CI, alignment", false, GesturalBoundaryMode::kAlignment},
+                           {"CD, lags, untied dur.", true, GesturalBoundaryMode::kPredictedLags, false}};
   if (args.only_default) runs.resize(1);
   std::vector<Curve> curves;
   std::vector<PhasingTrainingResult> results;
@@ -421,6 +425,7 @@ int Run(int argc, char** argv) {
     PhasingTrainingOptions options = base;
     options.context_dependent = run.cd;
     options.boundaries = run.mode;
+    options.tie_durations = run.tie_durations;
     Curve curve{run.name, {}, {}};
     SetErrors first, last;
     std::printf("\n%s\n  %-4s %11s %11s %9s %11s %11s %8s %9s\n", run.name.c_str(), "it", "train RMSE", "test RMSE",
@@ -611,7 +616,7 @@ int Run(int argc, char** argv) {
     const double pad = 0.05 * (hi - lo);
     Plot plot("Figure 3: RMSE per phasing iteration; thick: train, thin: test", -0.2, args.iterations + 0.2, lo - pad,
               hi + pad, "iteration (0 = acoustic boundaries)", "RMSE");
-    const cv::Scalar colours[] = {{40, 40, 200}, {40, 160, 40}, {0, 0, 0}, {150, 150, 150}};
+    const cv::Scalar colours[] = {{40, 40, 200}, {40, 160, 40}, {0, 0, 0}, {150, 150, 150}, {200, 120, 40}};
     for (int i = 0; i <= args.iterations; ++i) plot.XTick(i, std::to_string(i));
     for (size_t c = 0; c < curves.size(); ++c) {
       for (const auto& [values, thickness] : {std::pair<const std::vector<double>*, int>{&curves[c].train, 3},

@@ -190,7 +190,9 @@ void SaveModels(const PhasedModels& models, const LoadedCorpus& corpus, const st
     WriteHtkMmf(models.set, folder / "cmp.mmf");
     WriteHtkDurationMmf(models.set, folder / "dur.mmf");
   }
+  fs::remove(folder / "dur.inf");
   if (models.context_dependent) WriteStateTyingTrees(models.trees, folder / "trees.inf");
+  if (models.context_dependent && models.trees.has_duration_tree()) WriteDurationTree(models.trees, folder / "dur.inf");
   if (with_phasing) models.phasing.Save(folder / "phasing_model.json");
   nlohmann::json json;
   json["format"] = kModelsFormat;
@@ -243,7 +245,10 @@ LoadedModels LoadModels(const fs::path& folder) {
     loaded.models.set = ReadHtkMmf(folder / "cmp.mmf");
     ReadHtkDurationMmf(folder / "dur.mmf", &loaded.models.set);
   }
-  if (loaded.models.context_dependent) loaded.models.trees = ReadStateTyingTrees(folder / "trees.inf");
+  if (loaded.models.context_dependent) {
+    loaded.models.trees = ReadStateTyingTrees(folder / "trees.inf");
+    if (fs::exists(folder / "dur.inf")) ReadDurationTree(folder / "dur.inf", loaded.models.set, &loaded.models.trees);
+  }
   loaded.has_phasing = fs::exists(folder / "phasing_model.json");
   if (loaded.has_phasing) loaded.models.phasing = PhasingModel::Load(folder / "phasing_model.json");
   if (fs::exists(folder / "gv.json")) loaded.global_variance = GlobalVariance::Load(folder / "gv.json");

@@ -62,10 +62,18 @@ struct GrownTree {
   StateTyingSummary::Tree summary;
 };
 
+// How a tree grows: the MDL factor, the least occupancy of a leaf, and the
+// stem of its leaves' names (leaf k is StrCat(stem, "_", k)).
+struct GrowthRule {
+  double mdl_factor = 1.0;
+  double min_leaf_occupancy = 0.0;
+  std::string leaf_stem;
+};
+
 class TreeGrower {
  public:
   TreeGrower(int position, const std::vector<Item>& items, const std::vector<PhoneQuestion>& questions,
-             const Eigen::VectorXd& floor, const StateTyingOptions& options)
+             const Eigen::VectorXd& floor, const GrowthRule& options)
       : items_(items), questions_(questions), floor_(floor), options_(options) {
     result_.tree.state_position = position;
     answers_.assign(questions.size(), std::vector<uint8_t>(items.size(), 0));
@@ -134,8 +142,7 @@ class TreeGrower {
     }
     if (best < 0 || best_gain < threshold_) {
       DecisionTreeNode& leaf = result_.tree.nodes[static_cast<size_t>(index)];
-      leaf.leaf = StrCat(options_.leaf_name_prefix, "s", result_.tree.state_position + 2, "_",
-                         result_.leaves.size() + 1);
+      leaf.leaf = StrCat(options_.leaf_stem, "_", result_.leaves.size() + 1);
       result_.leaves.push_back(NodeGaussian(pooled, floor_));
       result_.summary.log_likelihood_tied += parent;
       return index;
@@ -156,7 +163,7 @@ class TreeGrower {
   const std::vector<Item>& items_;
   const std::vector<PhoneQuestion>& questions_;
   const Eigen::VectorXd& floor_;
-  const StateTyingOptions& options_;
+  const GrowthRule& options_;
   std::vector<std::vector<uint8_t>> answers_;  // [question][item]
   double threshold_ = 0;
   GrownTree result_;
@@ -214,42 +221,112 @@ std::vector<std::string> StateTyingTrees::LeafNames(const std::string& triphone)
   return leaves;
 }
 
+namespace {
+
+// The structure checks of StateTyingTrees::Check() for one tree; its leaf
+// names join *leaves (which must not have them yet).
+void CheckTree(const DecisionTree& tree, const std::string& where, size_t num_questions,
+               std::set<std::string>* leaves) {
+  if (tree.nodes.empty()) throw Error(where + ": no node");
+  std::vector<int> parents(tree.nodes.size(), 0);
+  for (size_t n = 0; n < tree.nodes.size(); ++n) {
+    const DecisionTreeNode& node = tree.nodes[n];
+    if (node.is_leaf()) {
+      if (node.leaf.empty()) throw Error(StrCat(where, ": leaf node ", n, " has no name"));
+      if (!leaves->insert(node.leaf).second) throw Error(StrCat(where, ": leaf ", Quote(node.leaf), " is used twice"));
+      continue;
+    }
+    if (node.question >= static_cast<int>(num_questions)) {
+      throw Error(StrCat(where, ": node ", n, " asks question ", node.question, " of ", num_questions));
+    }
+    for (const int child : {node.no, node.yes}) {
+      if (child <= static_cast<int>(n) || child >= static_cast<int>(tree.nodes.size())) {
+        throw Error(StrCat(where, ": node ", n, " has child ", child, ", expected a node in (", n, ", ",
+                           tree.nodes.size(), ")"));
+      }
+      if (++parents[static_cast<size_t>(child)] > 1) {
+        throw Error(StrCat(where, ": node ", child, " has two parents"));
+      }
+    }
+  }
+  for (size_t n = 1; n < tree.nodes.size(); ++n) {
+    if (parents[n] == 0) throw Error(StrCat(where, ": node ", n, " has no parent"));
+  }
+}
+
+}  // namespace
+
 void StateTyingTrees::Check() const {
   if (trees.empty()) throw Error("state tying trees: no tree");
   std::set<std::string> leaves;
   for (size_t t = 0; t < trees.size(); ++t) {
     const DecisionTree& tree = trees[t];
-    const std::string where = StrCat("state tying trees: tree of state ", t + 2);
     if (tree.state_position != static_cast<int>(t)) {
       throw Error(StrCat("state tying trees: tree ", t + 1, " is for state ", tree.state_position + 2,
                          ", expected state ", t + 2, " (one tree per state, in order)"));
     }
-    if (tree.nodes.empty()) throw Error(where + ": no node");
-    std::vector<int> parents(tree.nodes.size(), 0);
-    for (size_t n = 0; n < tree.nodes.size(); ++n) {
-      const DecisionTreeNode& node = tree.nodes[n];
-      if (node.is_leaf()) {
-        if (node.leaf.empty()) throw Error(StrCat(where, ": leaf node ", n, " has no name"));
-        if (!leaves.insert(node.leaf).second) throw Error(StrCat(where, ": leaf ", Quote(node.leaf), " is used twice"));
-        continue;
-      }
-      if (node.question >= static_cast<int>(questions.size())) {
-        throw Error(StrCat(where, ": node ", n, " asks question ", node.question, " of ", questions.size()));
-      }
-      for (const int child : {node.no, node.yes}) {
-        if (child <= static_cast<int>(n) || child >= static_cast<int>(tree.nodes.size())) {
-          throw Error(StrCat(where, ": node ", n, " has child ", child, ", expected a node in (", n, ", ",
-                             tree.nodes.size(), ")"));
-        }
-        if (++parents[static_cast<size_t>(child)] > 1) {
-          throw Error(StrCat(where, ": node ", child, " has two parents"));
-        }
-      }
+    CheckTree(tree, StrCat("state tying trees: tree of state ", t + 2), questions.size(), &leaves);
+  }
+  if (!has_duration_tree()) {
+    if (!duration_leaves.empty()) throw Error("state tying trees: duration leaves without a duration tree");
+    return;
+  }
+  std::set<std::string> duration_leaf_names;
+  CheckTree(duration_tree, "state tying trees: duration tree", questions.size(), &duration_leaf_names);
+  for (const std::string& leaf : duration_leaf_names) {
+    if (leaves.count(leaf) != 0) {
+      throw Error(StrCat("state tying trees: duration leaf ", Quote(leaf), " is also a state tree's leaf"));
     }
-    for (size_t n = 1; n < tree.nodes.size(); ++n) {
-      if (parents[n] == 0) throw Error(StrCat(where, ": node ", n, " has no parent"));
+    const auto it = duration_leaves.find(leaf);
+    if (it == duration_leaves.end()) {
+      throw Error(StrCat("state tying trees: duration leaf ", Quote(leaf), " has no duration model"));
+    }
+    if (it->second.size() != trees.size()) {
+      throw Error(StrCat("state tying trees: duration leaf ", Quote(leaf), " has ", it->second.size(),
+                         " state durations, expected ", trees.size()));
     }
   }
+  if (duration_leaves.size() != duration_leaf_names.size()) {
+    throw Error("state tying trees: duration models of leaves the duration tree does not have");
+  }
+}
+
+std::string StateTyingTrees::DurationLeafName(const std::string& triphone) const {
+  FACEWORK_CHECK(has_duration_tree());
+  TriphoneContext context;
+  if (!ParseTriphone(triphone, &context)) {
+    throw Error(StrCat("duration tree: ", Quote(triphone), " is not a triphone name \"l-c+r\""));
+  }
+  const std::vector<std::string> unknown = UnknownPhones(triphone, Phones());
+  if (!unknown.empty()) throw Error(StrCat("duration tree: ", ListUnknown({{triphone, unknown}})));
+  return FindLeaf(duration_tree, questions, context);
+}
+
+void StateTyingTrees::RestoreDurationLeaves(const HmmModelSet& set) {
+  if (!has_duration_tree()) return;
+  std::map<std::string, std::vector<DurationGaussian>> restored;
+  std::map<std::string, std::string> source;  // leaf -> the triphone its durations came from
+  for (const HmmModelSet::Model& m : set.models) {
+    TriphoneContext context;
+    if (m.durations.empty() || !ParseTriphone(m.name, &context)) continue;
+    const std::string leaf = DurationLeafName(m.name);
+    const auto [it, inserted] = restored.emplace(leaf, m.durations);
+    if (inserted) {
+      source[leaf] = m.name;
+    } else if (it->second != m.durations) {
+      throw Error(StrCat("duration tree: triphones ", Quote(source[leaf]), " and ", Quote(m.name),
+                         " reach leaf ", Quote(leaf), " but have different durations (not tied by this tree?)"));
+    }
+  }
+  std::set<std::string> names;
+  CheckTree(duration_tree, "duration tree", questions.size(), &names);
+  for (const std::string& leaf : names) {
+    if (restored.count(leaf) == 0) {
+      throw Error(StrCat("duration tree: no triphone of the model set reaches leaf ", Quote(leaf),
+                         ", so its durations are unknown"));
+    }
+  }
+  duration_leaves = std::move(restored);
 }
 
 void StateTyingOptions::Check() const {
@@ -332,8 +409,10 @@ StateTyingTrees TieTriphoneStates(const HmmStatistics& stats, const std::vector<
 
   std::vector<GrownTree> grown(static_cast<size_t>(num_states));
   ParallelFor(0, num_states, options.num_threads, [&](int64_t j) {
+    const GrowthRule rule{options.mdl_factor, options.min_leaf_occupancy,
+                          StrCat(options.leaf_name_prefix, "s", j + 2)};
     grown[static_cast<size_t>(j)] =
-        TreeGrower(static_cast<int>(j), items[static_cast<size_t>(j)], questions, floor, options).Grow();
+        TreeGrower(static_cast<int>(j), items[static_cast<size_t>(j)], questions, floor, rule).Grow();
   });
 
   StateTyingTrees trees;
@@ -410,6 +489,80 @@ StateTyingTrees TieTriphoneStates(const HmmStatistics& stats, const std::vector<
   return trees;
 }
 
+void DurationTyingOptions::Check() const {
+  if (!(mdl_factor > 0.0 && std::isfinite(mdl_factor))) {
+    throw Error(StrCat("duration tying options: mdl_factor must be finite and > 0, got ", mdl_factor));
+  }
+  if (!(min_leaf_occurrences >= 0.0 && std::isfinite(min_leaf_occurrences))) {
+    throw Error(
+        StrCat("duration tying options: min_leaf_occurrences must be finite and >= 0, got ", min_leaf_occurrences));
+  }
+  if (!(variance_floor > 0.0 && std::isfinite(variance_floor))) {
+    throw Error(StrCat("duration tying options: variance_floor must be finite and > 0, got ", variance_floor));
+  }
+}
+
+void TieTriphoneDurations(const HmmStatistics& stats, const DurationTyingOptions& options, HmmModelSet* set,
+                          StateTyingTrees* trees, DurationTyingSummary* summary) {
+  FACEWORK_CHECK(set != nullptr && trees != nullptr);
+  options.Check();
+  trees->Check();
+  const int num_states = trees->num_states();
+  // One context per triphone with duration statistics: its occurrences as
+  // the occupancy, its state durations as a vector of N.
+  std::vector<TriphoneContext> contexts(set->models.size());
+  std::vector<StateAccumulator> accumulators;
+  accumulators.reserve(set->models.size());
+  std::vector<Item> items;
+  for (size_t m = 0; m < set->models.size(); ++m) {
+    const HmmModelSet::Model& model = set->models[m];
+    if (!ParseTriphone(model.name, &contexts[m])) continue;
+    if (model.num_states() != num_states) {
+      throw Error(StrCat("duration tying: triphone ", Quote(model.name), " has ", model.num_states(),
+                         " states, the trees ", num_states));
+    }
+    const std::vector<std::string> missing = UnknownPhones(model.name, trees->Phones());
+    if (!missing.empty()) throw Error(StrCat("duration tying: ", ListUnknown({{model.name, missing}})));
+    const auto it = stats.durations.find(static_cast<int>(m));
+    if (it == stats.durations.end() || !(it->second.count > 0.0)) continue;
+    FACEWORK_CHECK_EQ(it->second.sum.size(), num_states);
+    StateAccumulator a;
+    a.occupancy = it->second.count;
+    a.sum = it->second.sum;
+    a.sum_squares = it->second.sum_squares;
+    accumulators.push_back(std::move(a));
+    items.push_back(Item{contexts[m], &accumulators.back()});
+  }
+  if (items.empty()) throw Error("duration tying: no triphone has duration statistics");
+  const Eigen::VectorXd floor = Eigen::VectorXd::Constant(num_states, options.variance_floor);
+  const GrowthRule rule{options.mdl_factor, options.min_leaf_occurrences, StrCat(options.leaf_name_prefix, "dur_s2")};
+  GrownTree grown = TreeGrower(0, items, trees->questions, floor, rule).Grow();
+  std::map<std::string, std::vector<DurationGaussian>> leaves;
+  size_t k = 0;
+  for (const DecisionTreeNode& node : grown.tree.nodes) {
+    if (!node.is_leaf()) continue;
+    const DiagonalGaussian& g = grown.leaves[k++];
+    std::vector<DurationGaussian> durations(static_cast<size_t>(num_states));
+    for (int j = 0; j < num_states; ++j) durations[static_cast<size_t>(j)] = {g.mean[j], g.variance[j]};
+    leaves[node.leaf] = std::move(durations);
+  }
+  StateTyingTrees result = *trees;
+  result.duration_tree = std::move(grown.tree);
+  result.duration_leaves = std::move(leaves);
+  result.Check();
+  for (size_t m = 0; m < set->models.size(); ++m) {
+    if (!ParseTriphone(set->models[m].name, &contexts[m])) continue;
+    set->models[m].durations =
+        result.duration_leaves.at(FindLeaf(result.duration_tree, result.questions, contexts[m]));
+  }
+  *trees = std::move(result);
+  if (summary != nullptr) {
+    summary->num_contexts = grown.summary.num_contexts;
+    summary->num_leaves = grown.summary.num_leaves;
+    summary->occurrences = grown.summary.occupancy;
+  }
+}
+
 int AddTriphoneModels(const StateTyingTrees& trees, const std::vector<std::string>& triphones, HmmModelSet* set) {
   FACEWORK_CHECK(set != nullptr);
   trees.Check();
@@ -467,7 +620,7 @@ int AddTriphoneModels(const StateTyingTrees& trees, const std::vector<std::strin
       m.state_ids.push_back(it->second);
     }
     m.transition_id = phone->transition_id;
-    m.durations = phone->durations;
+    m.durations = trees.has_duration_tree() ? trees.duration_leaves.at(trees.DurationLeafName(name)) : phone->durations;
     added.push_back(std::move(m));
   }
   for (HmmModelSet::Model& m : added) set->models.push_back(std::move(m));

@@ -1,6 +1,7 @@
 #ifndef FACEWORK_HMM_DECISION_TREE_H_
 #define FACEWORK_HMM_DECISION_TREE_H_
 
+#include <map>
 #include <set>
 #include <string>
 #include <vector>
@@ -82,6 +83,11 @@ struct DecisionTree {
 struct StateTyingTrees {
   std::vector<PhoneQuestion> questions;
   std::vector<DecisionTree> trees;
+  // The duration tree (HTS's tree-dur.inf; no nodes: none), grown by
+  // TieTriphoneDurations() over the triphones' state-duration vectors, and
+  // the duration models of its leaves, by leaf name.
+  DecisionTree duration_tree;
+  std::map<std::string, std::vector<DurationGaussian>> duration_leaves;
 
   int num_states() const { return static_cast<int>(trees.size()); }
   // The phone set: QuestionPhones(questions).
@@ -94,15 +100,30 @@ struct StateTyingTrees {
   // the triphone and listing its unknown phones, or saying it is not of the
   // form "l-c+r".
   std::vector<std::string> LeafNames(const std::string& triphone) const;
+  // The duration tree's leaf of a triphone; throws as LeafNames(), and
+  // facework::InternalError when there is no duration tree.
+  std::string DurationLeafName(const std::string& triphone) const;
+  bool has_duration_tree() const { return !duration_tree.nodes.empty(); }
+
+  // Fills duration_leaves from the triphones of a set whose durations were
+  // tied by this duration tree (each leaf takes the durations of the first
+  // triphone that reaches it), for a set read back from its files. Throws
+  // facework::Error naming a leaf that no triphone of the set reaches, or
+  // two triphones of one leaf whose durations differ.
+  void RestoreDurationLeaves(const HmmModelSet& set);
 
   // Throws facework::Error when there are no trees, the positions are not
   // 0, 1, ..., a tree is empty or has a child index that is not after its
   // parent or is used twice, a question index is out of range, a leaf has
-  // an empty name, or two leaves share a name.
+  // an empty name, or two leaves share a name (in all the trees, the
+  // duration tree included); or when the duration tree has a leaf without
+  // an entry in duration_leaves, or one with another number of states than
+  // the trees.
   void Check() const;
 
   bool operator==(const StateTyingTrees& other) const {
-    return questions == other.questions && trees == other.trees;
+    return questions == other.questions && trees == other.trees && duration_tree == other.duration_tree &&
+           duration_leaves == other.duration_leaves;
   }
 };
 
@@ -165,11 +186,41 @@ StateTyingTrees TieTriphoneStates(const HmmStatistics& stats, const std::vector<
                                   const StateTyingOptions& options, HmmModelSet* set,
                                   StateTyingSummary* summary = nullptr);
 
+// Decision-tree clustering of the triphones' duration models (HTS's
+// duration tree: Yoshimura et al. 1998, "Duration modeling for HMM-based
+// speech synthesis"): one tree over the N-dimensional vectors of state
+// durations, each triphone one context with the duration statistics of an
+// embedded pass (HmmStatistics::durations: occurrences, Σd, Σd²), grown with
+// the same questions, gain and MDL rule as the state trees, K = 2 N and Γ
+// the number of occurrences; a leaf needs min_leaf_occurrences on each side
+// of its split. Every triphone of *set, with statistics or not, then takes
+// the durations of its leaf (the leaf's ML Gaussian, variance floored at
+// variance_floor frames²); its states and matrices are unchanged. Returns
+// trees with the duration tree and its leaves set (leaves named
+// "<prefix>dur_s2_k"); the state trees are left as they were. Rare contexts
+// share the durations of contexts alike; unseen ones get them too (through
+// AddTriphoneModels()) instead of their central phone's.
+struct DurationTyingOptions {
+  double mdl_factor = 1.0;            // as StateTyingOptions
+  double min_leaf_occurrences = 3.0;  // >= 0
+  double variance_floor = 1.0;        // frames², > 0 (HmmTrainingOptions::duration_variance_floor)
+  std::string leaf_name_prefix;
+  void Check() const;
+};
+struct DurationTyingSummary {
+  int num_contexts = 0;  // triphones with duration statistics
+  int num_leaves = 0;
+  double occurrences = 0;
+};
+void TieTriphoneDurations(const HmmStatistics& stats, const DurationTyingOptions& options, HmmModelSet* set,
+                          StateTyingTrees* trees, DurationTyingSummary* summary = nullptr);
+
 // Gives *set a model for every triphone of `triphones` it does not have yet
 // (HTS's synthesis-time lookup of unseen contexts; HHEd's AU command): its
 // states are the pooled states named by trees.LeafNames(), its transition
-// matrix and durations those of the model of its central phone in *set (the
-// phone model, which CloneTriphones() keeps). Returns the number of models
+// matrix that of the model of its central phone in *set (the phone model,
+// which CloneTriphones() keeps), its durations those of its duration-tree
+// leaf or, without a duration tree, its central phone's. Returns the number of models
 // added. Throws facework::Error, before changing *set, listing every
 // triphone with phones outside the trees' phone set (and those phones), or
 // names that are not "l-c+r", leaves that have no state of that name in *set,

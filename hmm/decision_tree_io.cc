@@ -291,17 +291,15 @@ DecisionTree ParseTree(int state, int header_line, const std::map<std::string, i
   return tree;
 }
 
-}  // namespace
-
-std::string FormatStateTyingTrees(const StateTyingTrees& trees) {
-  trees.Check();
+// The QS lines, then the trees (see the header).
+std::string FormatTrees(const std::vector<PhoneQuestion>& questions, const std::vector<DecisionTree>& tree_list) {
   std::string out;
-  for (const PhoneQuestion& q : trees.questions) {
+  for (const PhoneQuestion& q : questions) {
     std::vector<std::string> patterns;
     for (const std::string& p : q.phones) patterns.push_back(Quoted(Pattern(q.position, p)));
     out += StrCat("QS ", Quoted(q.name), " { ", Join(patterns, ","), " }\n");
   }
-  for (const DecisionTree& tree : trees.trees) {
+  for (const DecisionTree& tree : tree_list) {
     out += StrCat("\n{*}[", tree.state_position + 2, "]\n");
     if (tree.nodes.front().is_leaf()) {
       out += "   " + Quoted(tree.nodes.front().leaf) + "\n";
@@ -322,7 +320,7 @@ std::string FormatStateTyingTrees(const StateTyingTrees& trees) {
       const DecisionTreeNode& node = tree.nodes[n];
       if (node.is_leaf()) continue;
       std::string id = StrCat(ids[n]);
-      std::string question = Quoted(trees.questions[static_cast<size_t>(node.question)].name);
+      std::string question = Quoted(questions[static_cast<size_t>(node.question)].name);
       std::string no = ref(node.no);
       id.insert(0, id.size() < 4 ? 4 - id.size() : 0, ' ');
       question.resize(std::max<size_t>(question.size(), 28), ' ');
@@ -333,6 +331,49 @@ std::string FormatStateTyingTrees(const StateTyingTrees& trees) {
   }
   return out;
 }
+
+}  // namespace
+
+std::string FormatStateTyingTrees(const StateTyingTrees& trees) {
+  trees.Check();
+  return FormatTrees(trees.questions, trees.trees);
+}
+
+std::string FormatDurationTree(const StateTyingTrees& trees) {
+  trees.Check();
+  FACEWORK_CHECK(trees.has_duration_tree());
+  DecisionTree tree = trees.duration_tree;
+  tree.state_position = 0;
+  return FormatTrees(trees.questions, {tree});
+}
+
+void WriteDurationTree(const StateTyingTrees& trees, const std::filesystem::path& path) {
+  WriteFileAtomically(path, FormatDurationTree(trees));
+}
+
+void ReadDurationTree(const std::filesystem::path& path, const HmmModelSet& set, StateTyingTrees* trees) {
+  FACEWORK_CHECK(trees != nullptr);
+  const std::string name = path.string();
+  const std::string text = ReadFile(path);
+  // The layout is that of the state trees: parse it as such, with one tree.
+  StateTyingTrees parsed = ParseStateTyingTrees(text, name);
+  if (parsed.trees.size() != 1 || parsed.trees[0].state_position != 0) {
+    throw Error(StrCat(name, ": expected one duration tree {*}[2], got ", parsed.trees.size(), " tree(s)"));
+  }
+  if (!(parsed.questions == trees->questions)) {
+    throw Error(StrCat(name, ": its QS lines differ from the state trees' questions"));
+  }
+  StateTyingTrees result = *trees;
+  result.duration_tree = std::move(parsed.trees[0]);
+  try {
+    result.RestoreDurationLeaves(set);
+    result.Check();
+  } catch (const Error& e) {
+    throw Error(StrCat(name, ": ", e.what()));
+  }
+  *trees = std::move(result);
+}
+
 
 StateTyingTrees ParseStateTyingTrees(std::string_view text, const std::string& name_for_errors) {
   Scanner scanner(text, name_for_errors);

@@ -6,6 +6,7 @@
 #include <string_view>
 
 #include "hmm/decision_tree.h"
+#include "hmm/hmm_model.h"
 
 namespace facework {
 
@@ -47,6 +48,18 @@ StateTyingTrees ParseStateTyingTrees(std::string_view text, const std::string& n
 // Atomic write (core/atomic_file.h) and read; errors name the path.
 void WriteStateTyingTrees(const StateTyingTrees& trees, const std::filesystem::path& path);
 StateTyingTrees ReadStateTyingTrees(const std::filesystem::path& path);
+
+// The duration tree alone (StateTyingTrees::duration_tree), in the same
+// layout, as HTS keeps it apart (tree-dur.inf): the QS lines and one tree
+// {*}[2]. Its leaves' durations live in the model set (the tied triphones'
+// durations, in the duration MMF), so reading restores them from `set`
+// (StateTyingTrees::RestoreDurationLeaves()). Reading throws
+// facework::Error naming the path when the file is malformed, holds other
+// than one tree, asks other questions than trees->questions, or does not
+// fit set; *trees is then unchanged.
+std::string FormatDurationTree(const StateTyingTrees& trees);
+void WriteDurationTree(const StateTyingTrees& trees, const std::filesystem::path& path);
+void ReadDurationTree(const std::filesystem::path& path, const HmmModelSet& set, StateTyingTrees* trees);
 
 }  // namespace facework
 

@@ -185,14 +185,8 @@ bool HmmModelSet::operator==(const HmmModelSet& other) const {
     const Model& a = models[m];
     const Model& b = other.models[m];
     if (a.name != b.name || a.state_ids != b.state_ids || a.transition_id != b.transition_id ||
-        a.durations.size() != b.durations.size()) {
+        a.durations != b.durations) {
       return false;
-    }
-    for (size_t j = 0; j < a.durations.size(); ++j) {
-      if (a.durations[j].mean_frames != b.durations[j].mean_frames ||
-          a.durations[j].variance_frames != b.durations[j].variance_frames) {
-        return false;
-      }
     }
   }
   return true;

@@ -30,6 +30,10 @@ struct DiagonalGaussian {
 struct DurationGaussian {
   double mean_frames = 0;
   double variance_frames = 0;  // > 0
+
+  bool operator==(const DurationGaussian& other) const {
+    return mean_frames == other.mean_frames && variance_frames == other.variance_frames;
+  }
 };
 
 // A set of N-state HMMs with one diagonal Gaussian per emitting state,

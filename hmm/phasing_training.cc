@@ -112,6 +112,7 @@ void PhasingTrainingOptions::Check() const {
   training.Check();
   alignment.Check();
   tying.Check();
+  duration_tying.Check();
   phasing.Check();
   synthesis.Check();
   auto fail = [](const std::string& what) { throw Error(StrCat("PhasingTrainingOptions: ", what)); };
@@ -162,6 +163,9 @@ PhasedModels TrainOnBoundaries(const std::vector<TrainingUtterance>& utterances,
   tying.num_threads = options.training.num_threads;
   models.trees = TieTriphoneStates(stats, options.questions, tying, &cd);
   keep(ReestimateEmbedded(cd_data, t, &cd));
+  if (options.tie_durations) {
+    TieTriphoneDurations(AccumulateEmbedded(cd_data, t, cd), options.duration_tying, &cd, &models.trees);
+  }
   models.set = std::move(cd);
   return models;
 }

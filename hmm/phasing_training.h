@@ -148,6 +148,14 @@ struct PhasingTrainingOptions {
   // context_dependent.
   std::vector<PhoneQuestion> questions;
   StateTyingOptions tying;
+  // Context-dependent sets: after the final HERest, one more embedded pass
+  // gathers duration statistics and the triphones' duration models are
+  // tied by a decision tree (TieTriphoneDurations(), as HTS does), so that
+  // rare and unseen triphones get the durations of contexts alike rather
+  // than their own few samples or their central phone's. False keeps each
+  // seen triphone's own durations (unseen: the central phone's).
+  bool tie_durations = true;
+  DurationTyingOptions duration_tying;
   // HERest of the final stage (and the tying statistics) within ±W frames
   // of the training boundaries: 0 pins every model to its segment (the
   // boundaries are imposed), W > 0 lets them move by up to W frames, < 0

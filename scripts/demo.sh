@@ -24,7 +24,7 @@ cat <<SUMMARY
      audio, labels: $OUT/session/audio/ $OUT/session/labels/
      ground truth:  $OUT/session/ground_truth/ (never read by the pipeline)
    corpus for the HMM stage:          $OUT/corpus
-     trained models, phasing model:      $OUT/corpus/models/ (cmp.mmf dur.mmf trees.inf phasing_model.json gv.json)
+     trained models, phasing model:      $OUT/corpus/models/ (cmp.mmf dur.mmf trees.inf dur.inf phasing_model.json gv.json)
    pipeline outputs:                  $OUT/session/derived/
      calibration, 2-D tracks, 3-D beads: calibration.json tracks/ beads_3d*.ftraj beads.c3d
      head pose, fitted mesh, model:      head_pose.ftraj face_fitted.obj model.json

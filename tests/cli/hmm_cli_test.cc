@@ -41,7 +41,7 @@ TEST_F(HmmCli, PhaseThenEvaluateAlignAndSynthesize) {
   const RunResult phase = RunFacework("phase " + corpus + " --models " + models + " --iterations 2");
   ASSERT_EQ(phase.status, 0) << phase.out;
   EXPECT_NE(phase.out.find("iteration 1"), std::string::npos) << phase.out;
-  for (const char* f : {"models.json", "cmp.mmf", "dur.mmf", "trees.inf", "phasing_model.json", "gv.json"}) {
+  for (const char* f : {"models.json", "cmp.mmf", "dur.mmf", "trees.inf", "dur.inf", "phasing_model.json", "gv.json"}) {
     EXPECT_TRUE(fs::exists(*dir_ / "models" / f)) << f;
   }
   // The model file is an HTK MMF that reads back.

@@ -252,6 +252,121 @@ TEST(DecisionTree, UnseenTriphones) {
   EXPECT_ERROR_CONTAINS(trees.LeafNames("a"), "\"a\" is not a triphone name");
 }
 
+// Duration statistics: `occurrences` samples per triphone of state
+// durations drawn from N(m, 1) frames per state, m = 8 when the left phone
+// is a vowel and 3 otherwise (vowels lengthen what follows them).
+HmmStatistics LeftVowelDurations(const HmmModelSet& set, int occurrences, uint64_t seed) {
+  Rng rng(seed);
+  HmmStatistics stats;
+  for (size_t m = 0; m < set.models.size(); ++m) {
+    TriphoneContext context;
+    if (!ParseTriphone(set.models[m].name, &context)) continue;
+    const double mean = context.left == "a" || context.left == "i" ? 8.0 : 3.0;
+    DurationAccumulator& a = stats.Durations(static_cast<int>(m), 3);
+    for (int k = 0; k < occurrences; ++k) {
+      for (int j = 0; j < 3; ++j) {
+        const double d = rng.Normal(mean, 1.0);
+        a.sum[j] += d;
+        a.sum_squares[j] += d * d;
+      }
+      a.count += 1;
+    }
+  }
+  return stats;
+}
+
+TEST(DurationTying, FindsTheContextAndGivesUnseenTriphonesItsDurations) {
+  std::vector<std::string> names;
+  HmmModelSet full = Triphones(&names);
+  // Seen: every triphone but those of central phone "k".
+  std::vector<std::string> seen;
+  for (const std::string& n : names) {
+    if (n.find("-k+") == std::string::npos) seen.push_back(n);
+  }
+  HmmModelSet phones = full;
+  phones.models.resize(kPhones.size());
+  HmmModelSet set = CloneTriphones(phones, seen);
+  StateTyingTrees trees = TieTriphoneStates(RightStopStatistics(set, 40, 7), MakePhoneQuestions(Classes()), {}, &set);
+  const std::vector<DecisionTree> state_trees = trees.trees;
+  DurationTyingSummary summary;
+  TieTriphoneDurations(LeftVowelDurations(set, 5, 11), {}, &set, &trees, &summary);
+  // One split, on the left vowel; the state trees untouched.
+  ASSERT_TRUE(trees.has_duration_tree());
+  ASSERT_EQ(trees.duration_tree.nodes.size(), 3u) << FormatDurationTree(trees);
+  EXPECT_EQ(trees.questions[static_cast<size_t>(trees.duration_tree.nodes[0].question)].name, "L-vowel");
+  EXPECT_EQ(trees.trees, state_trees);
+  EXPECT_EQ(summary.num_leaves, 2);
+  EXPECT_EQ(summary.num_contexts, static_cast<int>(seen.size()));
+  EXPECT_EQ(summary.occurrences, 5.0 * static_cast<double>(seen.size()));
+  EXPECT_EQ(trees.DurationLeafName("a-p+t"), "dur_s2_2");
+  // Every seen triphone now has its leaf's durations, near the truth.
+  for (const std::string& n : seen) {
+    const std::vector<DurationGaussian>& d = set.Find(n)->durations;
+    ASSERT_EQ(d.size(), 3u);
+    const bool vowel = n[0] == 'a' || n[0] == 'i';
+    EXPECT_NEAR(d[1].mean_frames, vowel ? 8.0 : 3.0, 0.15) << n;
+    EXPECT_NEAR(d[1].variance_frames, 1.0, 0.2) << n;
+    EXPECT_EQ(d, trees.duration_leaves.at(trees.DurationLeafName(n))) << n;
+  }
+  // An unseen triphone takes its leaf's durations, not its central phone's.
+  AddTriphoneModels(trees, {"i-k+a", "t-k+a"}, &set);
+  EXPECT_NEAR(set.Find("i-k+a")->durations[0].mean_frames, 8.0, 0.15);
+  EXPECT_NEAR(set.Find("t-k+a")->durations[0].mean_frames, 3.0, 0.15);
+  EXPECT_EQ(set.Find("k")->durations[0].mean_frames, 3.0);
+  // The leaves come back from the set alone, as when models are read.
+  StateTyingTrees restored = trees;
+  restored.duration_leaves.clear();
+  restored.RestoreDurationLeaves(set);
+  EXPECT_EQ(restored, trees);
+  // The duration tree's file, read back against the set.
+  const std::filesystem::path path = TestDir("hmm") / "dur.inf";
+  WriteDurationTree(trees, path);
+  EXPECT_NE(ReadFile(path).find("{*}[2]\n{\n   0 \"L-vowel\""), std::string::npos) << ReadFile(path);
+  StateTyingTrees read = trees;
+  read.duration_tree = DecisionTree();
+  read.duration_leaves.clear();
+  ReadDurationTree(path, set, &read);
+  EXPECT_EQ(read, trees);
+}
+
+TEST(DurationTying, HomogeneousDurationsMakeOneLeafAndBadInputIsNamed) {
+  std::vector<std::string> names;
+  HmmModelSet set = Triphones(&names);
+  StateTyingTrees trees = TieTriphoneStates(RightStopStatistics(set, 20, 3), MakePhoneQuestions(Classes()), {}, &set);
+  HmmStatistics same;
+  for (size_t m = 0; m < set.models.size(); ++m) {
+    if (set.models[m].name.find('+') == std::string::npos) continue;
+    DurationAccumulator& a = same.Durations(static_cast<int>(m), 3);
+    a.count = 4;
+    a.sum.setConstant(4 * 5.0);
+    a.sum_squares.setConstant(4 * 26.0);  // variance 1
+  }
+  StateTyingTrees one = trees;
+  HmmModelSet tied = set;
+  TieTriphoneDurations(same, {}, &tied, &one);
+  EXPECT_EQ(one.duration_tree.NumLeaves(), 1);
+  EXPECT_EQ(tied.Find("a-p+t")->durations[2].mean_frames, 5.0);
+  // No statistics at all; bad options; a leaf no triphone reaches; a file
+  // with other questions.
+  HmmModelSet copy = set;
+  StateTyingTrees t = trees;
+  EXPECT_ERROR_CONTAINS(TieTriphoneDurations(HmmStatistics(), {}, &copy, &t), "no triphone has duration statistics");
+  DurationTyingOptions bad;
+  bad.variance_floor = 0;
+  EXPECT_ERROR_CONTAINS(TieTriphoneDurations(same, bad, &copy, &t), "variance_floor must be finite and > 0");
+  HmmModelSet phones_only = set;
+  phones_only.models.resize(kPhones.size());
+  StateTyingTrees unreached = one;
+  EXPECT_ERROR_CONTAINS(unreached.RestoreDurationLeaves(phones_only), "no triphone of the model set reaches leaf");
+  const std::filesystem::path path = TestDir("hmm") / "dur_other.inf";
+  WriteDurationTree(one, path);
+  StateTyingTrees other = trees;
+  other.questions.pop_back();
+  EXPECT_ERROR_CONTAINS(ReadDurationTree(path, tied, &other), "its QS lines differ from the state trees' questions");
+  WriteFileAtomically(path, FormatStateTyingTrees(trees));
+  EXPECT_ERROR_CONTAINS(ReadDurationTree(path, tied, &other), "expected one duration tree {*}[2], got 3 tree(s)");
+}
+
 TEST(DecisionTree, InvalidInput) {
   std::vector<std::string> names;
   HmmModelSet set = Triphones(&names);
