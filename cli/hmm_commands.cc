@@ -153,6 +153,18 @@ std::vector<const CorpusUtterance*> Select(const LoadedCorpus& corpus, const std
 PhasingTrainingOptions LoopOptions(const HmmFlags& f, const LoadedCorpus& corpus) {
   PhasingTrainingOptions options;
   options.training.num_threads = f.common.threads;
+  // Every training iteration, as HTK's tools print them: the log-likelihood
+  // per frame before the update (its convergence) and the variances left at
+  // their floor (a collapse the floor stopped).
+  const CommonOptions* common = &f.common;
+  options.training.on_iteration = [common](const TrainingIteration& it) {
+    const char* tool = it.stage == "init" ? "HInit" : it.stage == "segmental" ? "HRest" : "HERest";
+    std::string line = StrCat("  ", tool, " iteration ", it.iteration, ": log-likelihood/frame ",
+                              Fixed(it.log_likelihood_per_frame, 4), " over ", it.num_frames, " frames");
+    if (it.num_floored > 0) line += StrCat(", ", it.num_floored, " variance element(s) floored");
+    if (it.num_low_occupancy > 0) line += StrCat(", ", it.num_low_occupancy, " state(s) of low occupancy kept");
+    Say(*common, line);
+  };
   options.context_dependent = !f.phones;
   options.phone_classes = f.phone_set.empty()
                               ? ParsePhoneClasses(EmbeddedFile("french_speaker.json"), "french_speaker.json")
@@ -177,11 +189,19 @@ PhasingTrainingOptions LoopOptions(const HmmFlags& f, const LoadedCorpus& corpus
 }
 
 void SaveModels(const PhasedModels& models, const LoadedCorpus& corpus, const std::vector<TrainingUtterance>& train,
-                int min_segment_frames, bool with_phasing, bool binary, const fs::path& folder) {
+                int min_segment_frames, bool with_phasing, bool binary, const fs::path& folder,
+                const CommonOptions& common) {
   CreateFolders(folder);
   // The GV of the training utterances, for generation with global variance
-  // (synthesize --gv); HTS keeps it beside the models likewise.
-  EstimateGlobalVariance(train, corpus.channels).Save(folder / "gv.json");
+  // (synthesize --gv); HTS keeps it beside the models likewise. Optional: a
+  // corpus it cannot be learnt from (a channel constant throughout) still
+  // gets its models.
+  fs::remove(folder / "gv.json");
+  try {
+    EstimateGlobalVariance(train, corpus.channels).Save(folder / "gv.json");
+  } catch (const Error& e) {
+    Say(common, StrCat("warning: no global variance saved (gv.json; synthesize --gv will not work): ", e.what()));
+  }
   // A folder switched between storages keeps no stale model files.
   for (const char* name : {"cmp.mmf", "dur.mmf", "models.fwhmm"}) fs::remove(folder / name);
   if (binary) {
@@ -275,7 +295,7 @@ void RunTrain(const HmmFlags& f) {
   std::vector<std::string> warnings;
   const PhasedModels models = TrainOnBoundaries(train, options, &warnings);
   for (const std::string& w : warnings) Say(f.common, "warning: " + w);
-  SaveModels(models, corpus, train, options.min_segment_frames, false, f.binary, f.models);
+  SaveModels(models, corpus, train, options.min_segment_frames, false, f.binary, f.models, f.common);
   Say(f.common, StrCat("train: ", train.size(), " utterances, ", models.set.models.size(), " models, ",
                        models.set.states.size(), " states (", models.context_dependent ? "tied triphones" : "phones",
                        ") on the acoustic boundaries -> ", f.models));
@@ -296,7 +316,7 @@ void RunPhase(const HmmFlags& f) {
   const std::vector<TrainingUtterance> train = TrainingSet(corpus);
   const PhasingTrainingResult result = TrainPhasingModel(train, options);
   for (const std::string& w : result.warnings) Say(f.common, "warning: " + w);
-  SaveModels(result.models, corpus, train, options.min_segment_frames, true, f.binary, f.models);
+  SaveModels(result.models, corpus, train, options.min_segment_frames, true, f.binary, f.models, f.common);
   std::string csv = "iteration,train_rmse,relative_change,mean_delay_ms,mean_abs_delay_ms,seconds\n";
   for (const PhasingIteration& it : result.iterations) {
     csv += StrCat(it.iteration, ",", it.train_rmse, ",", it.relative_change, ",", it.mean_delay_ms, ",",

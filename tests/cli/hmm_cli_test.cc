@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "core/trajectory.h"
+#include "core/trajectory_io.h"
 #include "fitting/articulatory_model.h"
 #include "hmm/global_variance.h"
 #include "hmm/hmm_binary_io.h"
@@ -159,6 +161,47 @@ TEST_F(HmmCli, GenerationWithGlobalVariance) {
   const RunResult missing = RunFacework("evaluate " + corpus + " --gv --models " + models.string());
   EXPECT_EQ(missing.status, 1) << missing.out;
   EXPECT_NE(missing.out.find("gv.json: not found"), std::string::npos) << missing.out;
+}
+
+// train prints every training iteration's log-likelihood (HInit, HRest,
+// HERest), and reports the variances that a channel without variation
+// drives to the floor.
+TEST_F(HmmCli, TrainingPrintsItsIterationsAndReportsFlooredVariances) {
+  const fs::path corpus = *dir_ / "corpus_flat";
+  fs::remove_all(corpus);
+  fs::copy(*dir_ / "corpus", corpus, fs::copy_options::recursive);
+  for (const fs::directory_entry& e : fs::directory_iterator(corpus / "params")) {
+    Trajectory t = ReadTrajectoryBinary(e.path());
+    const int throat = t.ChannelIndex("throat");
+    ASSERT_GE(throat, 0);
+    for (int64_t f = 0; f < t.num_frames(); ++f) t.Set(f, throat, 0.25);
+    WriteTrajectoryBinary(t, e.path());
+  }
+  const RunResult plain = RunFacework("train " + (*dir_ / "corpus").string() + " --ci --models " +
+                                      (*dir_ / "models_iterations").string());
+  ASSERT_EQ(plain.status, 0) << plain.out;
+  for (const char* line : {"HInit iteration 1: log-likelihood/frame ", "HRest iteration 5: log-likelihood/frame ",
+                           "HERest iteration 3: log-likelihood/frame "}) {
+    EXPECT_NE(plain.out.find(line), std::string::npos) << line << " in " << plain.out;
+  }
+  const RunResult flat =
+      RunFacework("train " + corpus.string() + " --ci --models " + (*dir_ / "models_flat").string());
+  ASSERT_EQ(flat.status, 0) << flat.out;
+  // The floored count of the last HERest iteration (0 when not said): the
+  // flat channel's static, delta and acceleration variances reach the floor
+  // in most states.
+  const auto floored = [](const std::string& out) {
+    const size_t line = out.find("HERest iteration 3:");
+    const size_t end = out.find('\n', line);
+    const size_t at = out.rfind(", ", out.find(" variance element(s) floored", line));
+    if (line == std::string::npos || at == std::string::npos || at < line || at > end) return 0;
+    return std::stoi(out.substr(at + 2));
+  };
+  EXPECT_GE(floored(flat.out), floored(plain.out) + 100) << plain.out << flat.out;
+  // No GV can be learnt from a constant channel: said, and the models saved.
+  EXPECT_NE(flat.out.find("warning: no global variance saved"), std::string::npos) << flat.out;
+  EXPECT_FALSE(fs::exists(*dir_ / "models_flat" / "gv.json"));
+  EXPECT_TRUE(fs::exists(*dir_ / "models_flat" / "models.json"));
 }
 
 TEST_F(HmmCli, BadInputIsOneLine) {
