@@ -24,7 +24,7 @@
 #include <string>
 
 #include "bench/alignment.h"
-#include "bench/stats.h"
+#include "core/quantile.h"
 #include "capture/board.h"
 #include "capture/calibration_io.h"
 #include "capture/opencv_stereo_reference.h"

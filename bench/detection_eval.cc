@@ -32,7 +32,7 @@
 #include <opencv2/features2d.hpp>
 #include <string>
 
-#include "bench/stats.h"
+#include "core/quantile.h"
 #include "bench/timing.h"
 #include "capture/bead_detector.h"
 #include "capture/bead_tracker.h"

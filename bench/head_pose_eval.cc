@@ -19,7 +19,7 @@
 #include <filesystem>
 #include <string>
 
-#include "bench/stats.h"
+#include "core/quantile.h"
 #include "capture/marker_set.h"
 #include "capture/session.h"
 #include "core/error.h"

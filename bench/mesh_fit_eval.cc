@@ -15,7 +15,7 @@
 #include <filesystem>
 #include <string>
 
-#include "bench/stats.h"
+#include "core/quantile.h"
 #include "bench/timing.h"
 #include "capture/marker_set.h"
 #include "capture/session.h"

@@ -31,7 +31,7 @@
 #include <string>
 #include <vector>
 
-#include "bench/stats.h"
+#include "core/quantile.h"
 #include "bench/timing.h"
 #include "core/parallel.h"
 #include "core/random.h"

@@ -26,7 +26,7 @@
 #include <filesystem>
 #include <string>
 
-#include "bench/stats.h"
+#include "core/quantile.h"
 #include "bench/timing.h"
 #include "capture/calibration_io.h"
 #include "capture/detection_io.h"

@@ -22,7 +22,7 @@
 #include <string>
 
 #include "bench/alignment.h"
-#include "bench/stats.h"
+#include "core/quantile.h"
 #include "bench/timing.h"
 #include "capture/gap_filling.h"
 #include "capture/rig_calibration.h"

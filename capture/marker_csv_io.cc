@@ -24,6 +24,7 @@ struct MarkerColumns {
   int xyz[3] = {-1, -1, -1};
   int res = -1;
   int cams = -1;
+  int rms = -1;
 };
 
 }  // namespace
@@ -37,13 +38,14 @@ void WriteMarkerCsv(const MarkerSet& set, const fs::path& path, const MarkerCsvW
     }
   }
   const bool extras = options.residuals_and_cameras;
-  const int per_marker = extras ? 5 : 3;
+  const int per_marker = extras ? 6 : 3;
   std::vector<std::string> names = {kFrameColumn};
   for (const std::string& label : set.labels) {
     for (const char* suffix : {".x", ".y", ".z"}) names.push_back(label + suffix);
     if (extras) {
       names.push_back(label + ".res");
       names.push_back(label + ".cams");
+      names.push_back(label + ".rms_px");
     }
   }
   Trajectory trajectory(set.positions.time_base(), names, set.num_frames());
@@ -64,6 +66,7 @@ void WriteMarkerCsv(const MarkerSet& set, const fs::path& path, const MarkerCsvW
       if (!extras || filled) continue;
       trajectory.Set(f, column + 3, set.residual_m(f, m));  // NaN stays empty
       trajectory.Set(f, column + 4, static_cast<double>(set.camera_mask(f, m)));
+      trajectory.Set(f, column + 5, set.reprojection_px(f, m));  // NaN stays empty
     }
   }
   WriteTrajectoryCsv(trajectory, path);
@@ -87,9 +90,10 @@ MarkerSet ReadMarkerCsv(const fs::path& path) {
     const size_t dot = name.rfind('.');
     const std::string suffix = dot == std::string::npos ? std::string() : name.substr(dot + 1);
     if (dot == std::string::npos || dot == 0 ||
-        (suffix != "x" && suffix != "y" && suffix != "z" && suffix != "res" && suffix != "cams")) {
-      throw Error(
-          StrCat(path.string(), ":2: column ", Quote(name), ": expected <label>.x, .y, .z, .res, .cams or \"frame\""));
+        (suffix != "x" && suffix != "y" && suffix != "z" && suffix != "res" && suffix != "cams" &&
+         suffix != "rms_px")) {
+      throw Error(StrCat(path.string(), ":2: column ", Quote(name),
+                         ": expected <label>.x, .y, .z, .res, .cams, .rms_px or \"frame\""));
     }
     const std::string label = name.substr(0, dot);
     auto it = marker_index.find(label);
@@ -102,6 +106,8 @@ MarkerSet ReadMarkerCsv(const fs::path& path) {
       marker.res = c;
     } else if (suffix == "cams") {
       marker.cams = c;
+    } else if (suffix == "rms_px") {
+      marker.rms = c;
     } else {
       marker.xyz[suffix[0] - 'x'] = c;
     }
@@ -164,7 +170,15 @@ MarkerSet ReadMarkerCsv(const fs::path& path) {
         }
         cameras = static_cast<uint32_t>(value);
       }
-      set.SetMeasured(f, m, position, residual, cameras);
+      double rms = kNaN;
+      if (marker.rms >= 0 && trajectory.IsValid(f, marker.rms)) {
+        rms = trajectory.value(f, marker.rms);
+        if (!(rms >= 0)) {
+          fail(StrCat("frame ", f, " (line ", f + 3, "): ", Quote(marker.label + ".rms_px"),
+                      ": expected a reprojection RMS >= 0, got ", rms));
+        }
+      }
+      set.SetMeasured(f, m, position, residual, cameras, rms);
     }
   }
   return set;

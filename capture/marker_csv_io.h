@@ -16,13 +16,15 @@ namespace facework {
 //                              a gap or for a filled sample
 //   <label>.cams               camera mask as an integer (bit i = camera i);
 //                              empty in a gap or for a filled sample
-// The .res and .cams columns keep what triangulation knows about each sample,
+//   <label>.rms_px             reprojection RMS in pixels; empty where
+//                              unknown, in a gap or for a filled sample
+// The .res, .cams and .rms_px columns keep what triangulation knows about each sample,
 // so that a CSV round trip loses nothing; they can be left out
 // (MarkerCsvWriteOptions) for a file of positions only. Any tool that reads
 // trajectory CSV reads the file; a spreadsheet opens it.
 
 struct MarkerCsvWriteOptions {
-  // Write the <label>.res and <label>.cams columns.
+  // Write the <label>.res, <label>.cams and <label>.rms_px columns.
   bool residuals_and_cameras = true;
   void Check() const {}
 };

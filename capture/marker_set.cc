@@ -22,7 +22,7 @@ Eigen::Vector3d MarkerSet::Position(int64_t frame, int marker) const {
 }
 
 void MarkerSet::SetMeasured(int64_t frame, int marker, const Eigen::Vector3d& position_m, double residual,
-                            uint32_t cameras) {
+                            uint32_t cameras, double reprojection) {
   if (!position_m.allFinite()) {
     SetGap(frame, marker);
     return;
@@ -30,6 +30,7 @@ void MarkerSet::SetMeasured(int64_t frame, int marker, const Eigen::Vector3d& po
   for (int a = 0; a < 3; ++a) positions.Set(frame, 3 * marker + a, position_m[a]);
   residual_m(frame, marker) = residual;
   camera_mask(frame, marker) = cameras;
+  reprojection_px(frame, marker) = reprojection;
 }
 
 void MarkerSet::SetFilled(int64_t frame, int marker, const Eigen::Vector3d& position_m) {
@@ -37,12 +38,14 @@ void MarkerSet::SetFilled(int64_t frame, int marker, const Eigen::Vector3d& posi
   for (int a = 0; a < 3; ++a) positions.SetFilled(frame, 3 * marker + a, position_m[a]);
   residual_m(frame, marker) = 0.0;
   camera_mask(frame, marker) = 0;
+  reprojection_px(frame, marker) = std::numeric_limits<double>::quiet_NaN();
 }
 
 void MarkerSet::SetGap(int64_t frame, int marker) {
   for (int a = 0; a < 3; ++a) positions.SetInvalid(frame, 3 * marker + a);
   residual_m(frame, marker) = std::numeric_limits<double>::quiet_NaN();
   camera_mask(frame, marker) = 0;
+  reprojection_px(frame, marker) = std::numeric_limits<double>::quiet_NaN();
 }
 
 void MarkerSet::Check() const {
@@ -53,6 +56,8 @@ void MarkerSet::Check() const {
   FACEWORK_CHECK_EQ(camera_mask.rows(), num_frames());
   FACEWORK_CHECK_EQ(residual_m.cols(), num_markers());
   FACEWORK_CHECK_EQ(camera_mask.cols(), num_markers());
+  FACEWORK_CHECK_EQ(reprojection_px.rows(), num_frames());
+  FACEWORK_CHECK_EQ(reprojection_px.cols(), num_markers());
   for (int64_t f = 0; f < num_frames(); ++f) {
     for (int m = 0; m < num_markers(); ++m) {
       const uint8_t flags = positions.flags(f, 3 * m);
@@ -79,6 +84,7 @@ MarkerSet MakeMarkerSet(const std::vector<std::string>& labels, const TimeBase& 
   const int n = static_cast<int>(labels.size());
   set.residual_m = Eigen::MatrixXd::Constant(num_frames, n, std::numeric_limits<double>::quiet_NaN());
   set.camera_mask = Eigen::Matrix<uint32_t, Eigen::Dynamic, Eigen::Dynamic>::Zero(num_frames, n);
+  set.reprojection_px = Eigen::MatrixXd::Constant(num_frames, n, std::numeric_limits<double>::quiet_NaN());
   return set;
 }
 
@@ -96,12 +102,14 @@ void WriteMarkerSetBinary(const MarkerSet& set, const std::filesystem::path& ste
   for (const std::string& label : set.labels) {
     names.push_back(label + ".residual_m");
     names.push_back(label + ".cameras");
+    names.push_back(label + ".reprojection_px");
   }
   Trajectory quality(set.positions.time_base(), names, set.num_frames());
   for (int64_t f = 0; f < set.num_frames(); ++f) {
     for (int m = 0; m < set.num_markers(); ++m) {
-      quality.Set(f, 2 * m, set.residual_m(f, m));
-      quality.Set(f, 2 * m + 1, set.IsValid(f, m) ? static_cast<double>(set.camera_mask(f, m)) : NAN);
+      quality.Set(f, 3 * m, set.residual_m(f, m));
+      quality.Set(f, 3 * m + 1, set.IsValid(f, m) ? static_cast<double>(set.camera_mask(f, m)) : NAN);
+      quality.Set(f, 3 * m + 2, set.reprojection_px(f, m));
     }
   }
   WriteTrajectoryBinary(set.positions, stem.parent_path() / (stem.filename().string() + ".ftraj"));
@@ -125,16 +133,19 @@ MarkerSet ReadMarkerSetBinary(const std::filesystem::path& stem) {
   set.positions = std::move(positions);
   const std::filesystem::path quality_path = QualityPath(stem);
   const Trajectory quality = ReadTrajectoryBinary(quality_path);
-  if (quality.num_frames() != set.num_frames() || quality.num_channels() != 2 * set.num_markers()) {
-    throw Error(StrCat(quality_path.string(), ": expected ", set.num_frames(), " frames of ", 2 * set.num_markers(),
+  // Three channels a marker, or the two of earlier versions.
+  const int per_marker = quality.num_channels() == 2 * set.num_markers() && set.num_markers() > 0 ? 2 : 3;
+  if (quality.num_frames() != set.num_frames() || quality.num_channels() != per_marker * set.num_markers()) {
+    throw Error(StrCat(quality_path.string(), ": expected ", set.num_frames(), " frames of ", 3 * set.num_markers(),
                        " channels to match ", path.string(), ", got ", quality.num_frames(), " of ",
                        quality.num_channels()));
   }
   for (int64_t f = 0; f < set.num_frames(); ++f) {
     for (int m = 0; m < set.num_markers(); ++m) {
-      set.residual_m(f, m) = quality.value(f, 2 * m);
-      const double cameras = quality.value(f, 2 * m + 1);
+      set.residual_m(f, m) = quality.value(f, per_marker * m);
+      const double cameras = quality.value(f, per_marker * m + 1);
       set.camera_mask(f, m) = std::isfinite(cameras) ? static_cast<uint32_t>(cameras) : 0u;
+      if (per_marker == 3) set.reprojection_px(f, m) = quality.value(f, 3 * m + 2);
     }
   }
   set.Check();

@@ -4,6 +4,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -27,12 +28,16 @@ namespace facework {
 // of the camera rays to the point; for C3D files: the stored residual
 // converted to metres); NaN where unknown or in a gap, 0 for filled samples.
 // camera_mask has bit i set when camera i contributed (C3D keeps the first 7).
+// reprojection_px is, for triangulated beads, the RMS reprojection error in
+// pixels over the cameras used; NaN where unknown (files that do not keep
+// it), in a gap or for a filled sample.
 struct MarkerSet {
   std::vector<std::string> labels;
   std::vector<std::string> descriptions;  // one per label; may be empty strings
   Trajectory positions;
   Eigen::MatrixXd residual_m;                                           // frames x markers
   Eigen::Matrix<uint32_t, Eigen::Dynamic, Eigen::Dynamic> camera_mask;  // frames x markers
+  Eigen::MatrixXd reprojection_px;                                      // frames x markers
   // The file's first frame number (C3D header word 4 is 1-based); frame f of
   // positions is file frame first_frame + f. Trajectory time: positions'
   // time base.
@@ -45,9 +50,10 @@ struct MarkerSet {
   bool IsValid(int64_t frame, int marker) const { return positions.IsValid(frame, 3 * marker); }
   bool IsFilled(int64_t frame, int marker) const { return positions.IsFilled(frame, 3 * marker); }
   Eigen::Vector3d Position(int64_t frame, int marker) const;
-  // Sets a measured position (with its residual and cameras), a filled one, or
-  // a gap.
-  void SetMeasured(int64_t frame, int marker, const Eigen::Vector3d& position_m, double residual_m, uint32_t cameras);
+  // Sets a measured position (with its residual, cameras and reprojection
+  // RMS), a filled one, or a gap.
+  void SetMeasured(int64_t frame, int marker, const Eigen::Vector3d& position_m, double residual_m, uint32_t cameras,
+                   double reprojection_px = std::numeric_limits<double>::quiet_NaN());
   void SetFilled(int64_t frame, int marker, const Eigen::Vector3d& position_m);
   void SetGap(int64_t frame, int marker);
 
@@ -60,8 +66,10 @@ struct MarkerSet {
 MarkerSet MakeMarkerSet(const std::vector<std::string>& labels, const TimeBase& time_base, int64_t num_frames);
 
 // The pipeline's own lossless store: <stem>.ftraj holds positions (with
-// their flags) and <stem>_quality.ftraj the channels "<label>.residual_m"
-// and "<label>.cameras" (the mask as a number; NaN where unknown). Labels are
+// their flags) and <stem>_quality.ftraj the channels "<label>.residual_m",
+// "<label>.cameras" (the mask as a number; NaN where unknown) and
+// "<label>.reprojection_px" (a quality file of the first two only, as
+// earlier versions wrote, reads with the reprojection unknown). Labels are
 // the position channels' prefixes; descriptions are not kept. Errors name
 // the file and what disagrees.
 void WriteMarkerSetBinary(const MarkerSet& set, const std::filesystem::path& stem);

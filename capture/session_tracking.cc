@@ -318,7 +318,10 @@ MarkerSet TriangulateTracks(const Session& session, const Calibration& calibrati
         }
       }
       const std::optional<TriangulatedPoint> p = TriangulatePoint(cameras, views, options);
-      if (p) set.SetMeasured(f, static_cast<int>(b), p->position_m, p->ray_residual_m, p->inlier_mask);
+      if (p) {
+        set.SetMeasured(f, static_cast<int>(b), p->position_m, p->ray_residual_m, p->inlier_mask,
+                        p->reprojection_rms_px);
+      }
     }
     job.Advance();
   });

@@ -14,6 +14,7 @@
 #include "capture/session_tracking.h"
 #include "cli/command.h"
 #include "core/error.h"
+#include "core/quantile.h"
 #include "core/strings.h"
 
 namespace fs = std::filesystem;
@@ -95,17 +96,21 @@ void RunTriangulate(const CommonOptions& options) {
   WriteMarkerSetBinary(set, out / "beads_3d");
   int64_t valid = 0;
   double sum_cameras = 0.0;
+  std::vector<double> reprojection;
   for (int64_t f = 0; f < set.num_frames(); ++f) {
     for (int m = 0; m < set.num_markers(); ++m) {
       if (!set.IsValid(f, m)) continue;
       ++valid;
       sum_cameras += __builtin_popcount(set.camera_mask(f, m));
+      if (std::isfinite(set.reprojection_px(f, m))) reprojection.push_back(set.reprojection_px(f, m));
     }
   }
   Say(options, StrCat("triangulate: ", valid, " of ", set.num_frames() * set.num_markers(), " bead-frames (",
                       Rounded(100.0 * valid / std::max<int64_t>(1, set.num_frames() * set.num_markers()), 1), " %), ",
-                      Rounded(sum_cameras / std::max<int64_t>(1, valid), 2), " cameras on average -> ",
-                      (out / "beads_3d.ftraj").string()));
+                      Rounded(sum_cameras / std::max<int64_t>(1, valid), 2), " cameras on average, reprojection RMS ",
+                      "median ", Fixed(Quantile(reprojection, 0.5), 3), " px, 95th percentile ",
+                      Fixed(Quantile(reprojection, 0.95), 3), " px -> ", (out / "beads_3d.ftraj").string(),
+                      " (per bead and frame: beads_3d_quality.ftraj)"));
 }
 
 void RunFill(const CommonOptions& options, const FillFlags& flags) {

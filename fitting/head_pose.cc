@@ -167,7 +167,7 @@ MarkerSet ToHeadFrame(const MarkerSet& beads, const HeadPoseTrack& pose) {
       if (beads.IsFilled(f, m)) {
         out.SetFilled(f, m, x);
       } else {
-        out.SetMeasured(f, m, x, beads.residual_m(f, m), beads.camera_mask(f, m));
+        out.SetMeasured(f, m, x, beads.residual_m(f, m), beads.camera_mask(f, m), beads.reprojection_px(f, m));
       }
     }
   }

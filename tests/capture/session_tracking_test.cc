@@ -81,15 +81,23 @@ TEST(SessionTrackingTest, LabelsWithoutIdentityErrorsAndTriangulatesToTheTruth) 
 
   const MarkerSet points = TriangulateTracks(session, TrueCalibration(), tracks.tracks, {}, 2);
   const Trajectory world = ReadTrajectory(Generated() / "ground_truth" / "beads_world.ftraj");
-  std::vector<double> errors;
+  std::vector<double> errors, reprojection;
   for (int64_t f = 0; f < points.num_frames(); ++f) {
     for (int b = 0; b < num_beads; ++b) {
       if (!points.IsValid(f, b)) continue;
       const Eigen::Vector3d x(world.value(f, 3 * b), world.value(f, 3 * b + 1), world.value(f, 3 * b + 2));
       errors.push_back((points.Position(f, b) - x).norm());
       EXPECT_GE(__builtin_popcount(points.camera_mask(f, b)), 2);
+      reprojection.push_back(points.reprojection_px(f, b));
     }
   }
+  // Every triangulated bead has its reprojection RMS over the cameras used;
+  // with the true calibration it is the detections' error, a few tenths.
+  std::sort(reprojection.begin(), reprojection.end());
+  ASSERT_FALSE(reprojection.empty());
+  EXPECT_GE(reprojection.front(), 0.0);
+  EXPECT_LT(reprojection[reprojection.size() / 2], 0.5);
+  EXPECT_TRUE(std::isfinite(reprojection.back()));
   ASSERT_GT(errors.size(), 0.8 * points.num_frames() * num_beads);
   std::sort(errors.begin(), errors.end());
   EXPECT_LT(errors[errors.size() / 2], 0.25e-3);
@@ -104,6 +112,21 @@ TEST(SessionTrackingTest, LabelsWithoutIdentityErrorsAndTriangulatesToTheTruth) 
   const MarkerSet read = ReadMarkerSetBinary(Generated() / "derived" / "beads_3d");
   EXPECT_EQ(read.positions, points.positions);
   EXPECT_EQ(read.camera_mask, points.camera_mask);
+  EXPECT_TRUE(read.reprojection_px.cwiseEqual(points.reprojection_px).count() +
+                  (read.reprojection_px.array().isNaN() && points.reprojection_px.array().isNaN()).count() ==
+              points.reprojection_px.size());
+  // A quality file of earlier versions (residual and cameras only) reads,
+  // the reprojection unknown.
+  std::vector<std::string> names;
+  for (const std::string& label : points.labels) {
+    names.push_back(label + ".residual_m");
+    names.push_back(label + ".cameras");
+  }
+  Trajectory old_quality(points.positions.time_base(), names, points.num_frames());
+  WriteTrajectoryBinary(old_quality, Generated() / "derived" / "beads_3d_quality.ftraj");
+  const MarkerSet old = ReadMarkerSetBinary(Generated() / "derived" / "beads_3d");
+  EXPECT_EQ(old.positions, points.positions);
+  EXPECT_TRUE(old.reprojection_px.array().isNaN().all());
 }
 
 TEST(SessionTrackingTest, SameResultForAnyThreadCountAndInRoiMode) {

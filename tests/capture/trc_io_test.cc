@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "capture/marker_csv_io.h"
@@ -44,7 +45,7 @@ MarkerSet MakeSet() {
       } else if (kind == 2) {
         set.SetMeasured(f, m, p, kNaN, 0);
       } else {
-        set.SetMeasured(f, m, p, 1e-4 * (1 + f % 7), (1u << m) | (1u << (f % 9)));
+        set.SetMeasured(f, m, p, 1e-4 * (1 + f % 7), (1u << m) | (1u << (f % 9)), kind == 3 ? kNaN : 0.05 * f);
       }
     }
   }
@@ -168,18 +169,24 @@ TEST(MarkerCsvIo, RoundTrip) {
   const MarkerSet read = ReadMarkerCsv(path);
   EXPECT_EQ(read.labels, set.labels);
   EXPECT_EQ(read.first_frame, 11);
-  // Everything survives exactly: flags, positions, residuals (NaN too), masks.
+  // Everything survives exactly: flags, positions, residuals and
+  // reprojection RMS (NaN too), masks.
   EXPECT_TRUE(read.positions == set.positions);
   EXPECT_EQ(read.camera_mask, set.camera_mask);
   for (int64_t f = 0; f < 30; ++f) {
     for (int m = 0; m < 4; ++m) {
-      const double a = read.residual_m(f, m), e = set.residual_m(f, m);
-      EXPECT_TRUE(a == e || (std::isnan(a) && std::isnan(e))) << f << " " << m;
+      for (const auto& [a, e] : {std::pair<double, double>{read.residual_m(f, m), set.residual_m(f, m)},
+                                 {read.reprojection_px(f, m), set.reprojection_px(f, m)}}) {
+        EXPECT_TRUE(a == e || (std::isnan(a) && std::isnan(e))) << f << " " << m;
+      }
     }
   }
-  // The file is a trajectory CSV: frame, then x, y, z, res, cams per marker.
+  EXPECT_EQ(read.reprojection_px(4, 0), 0.2);
+  // The file is a trajectory CSV: frame, then x, y, z, res, cams, rms_px per
+  // marker.
   const std::string text = ReadFile(path);
-  EXPECT_NE(text.find("time_s,frame,nose_tip.x,nose_tip.y,nose_tip.z,nose_tip.res,nose_tip.cams,lip.upper.x"),
+  EXPECT_NE(text.find("time_s,frame,nose_tip.x,nose_tip.y,nose_tip.z,nose_tip.res,nose_tip.cams,nose_tip.rms_px,"
+                      "lip.upper.x"),
             std::string::npos);
 
   // Positions only: residuals become unknown, the rest stays.

@@ -1,5 +1,5 @@
-#ifndef FACEWORK_BENCH_STATS_H_
-#define FACEWORK_BENCH_STATS_H_
+#ifndef FACEWORK_CORE_QUANTILE_H_
+#define FACEWORK_CORE_QUANTILE_H_
 
 #include <algorithm>
 #include <cmath>
@@ -17,4 +17,4 @@ inline double Quantile(std::vector<double> values, double q) {
 
 }  // namespace facework
 
-#endif  // FACEWORK_BENCH_STATS_H_
+#endif  // FACEWORK_CORE_QUANTILE_H_
