@@ -234,7 +234,7 @@ void WriteTrc(const MarkerSet& set, const fs::path& path, const TrcWriteOptions&
   for (int64_t f = 0; f < set.num_frames(); ++f) {
     out << set.first_frame + f << "\t" << FormatDouble(tb.SecondsAt(static_cast<double>(f)));
     for (int m = 0; m < set.num_markers(); ++m) {
-      if (!set.IsValid(f, m)) {
+      if (!set.IsValid(f, m) || (set.IsFilled(f, m) && !options.write_filled)) {
         out << "\t\t\t";
         continue;
       }

@@ -26,6 +26,12 @@ namespace facework {
 struct TrcWriteOptions {
   // "mm" (OpenSim's usual choice) or "m".
   std::string units = "mm";
+  // TRC cannot mark a sample as gap-filled: a filled sample written as a
+  // value reads back as measured. By default filled samples are left out
+  // (empty cells, gaps), so a TRC never passes interpolation off as
+  // measurement; true writes them as values (what a tool that cannot take
+  // gaps needs), and then only the source set knows which they were.
+  bool write_filled = false;
   // Throws facework::Error unless units is "mm" or "m".
   void Check() const;
 };
@@ -49,9 +55,9 @@ MarkerSet ParseTrc(std::string_view text, const std::filesystem::path& path);
 
 // Writes a TRC file in the layout above, atomically: Frame# = first_frame +
 // frame index, Time = the time base's seconds of the frame, gaps as empty
-// cells. Filled samples are written as plain values (TRC cannot flag them),
-// so they read back as measured; residuals, cameras and descriptions are
-// not stored. Values are written with the shortest text that reads back to
+// cells, filled samples as gaps too unless options.write_filled (then as
+// plain values, which read back as measured); residuals, cameras and
+// descriptions are not stored. Values are written with the shortest text that reads back to
 // the same double (in mm that is the metre value x 1000, so a round trip is
 // exact to about 1e-16 relative). Throws facework::Error if a label holds a
 // tab or a line break; facework::InternalError if the set fails Check().

@@ -12,6 +12,7 @@
 #include "capture/marker_set.h"
 #include "capture/session.h"
 #include "capture/session_tracking.h"
+#include "capture/trc_io.h"
 #include "cli/command.h"
 #include "core/error.h"
 #include "core/quantile.h"
@@ -164,8 +165,30 @@ void RunExport(const CommonOptions& options, const ExportFlags& flags) {
     if (b >= 0) set.descriptions[m] = session.beads[b].name;
   }
   const fs::path path = out / (flags.name.empty() ? "beads." + flags.format : flags.name);
-  WriteMarkers(set, path);
-  Say(options, StrCat("export: ", set.num_markers(), " beads x ", set.num_frames(), " frames -> ", path.string()));
+  int64_t filled = 0;
+  for (int64_t f = 0; f < set.num_frames(); ++f) {
+    for (int m = 0; m < set.num_markers(); ++m) filled += set.IsFilled(f, m);
+  }
+  std::string note;
+  if (flags.format == "trc") {
+    // TRC cannot mark filled samples (see TrcWriteOptions).
+    TrcWriteOptions trc;
+    trc.write_filled = flags.trc_filled;
+    WriteTrc(set, path, trc);
+    if (filled > 0) {
+      note = flags.trc_filled ? StrCat("; warning: ", filled,
+                                       " gap-filled samples written as plain values (TRC cannot mark them; "
+                                       "they read back as measured)")
+                              : StrCat("; ", filled,
+                                       " gap-filled samples left out as gaps (TRC cannot mark them; --trc-filled "
+                                       "writes them, C3D and CSV keep them marked)");
+    }
+  } else {
+    if (flags.trc_filled) throw Error("export: --trc-filled applies to --format trc only");
+    WriteMarkers(set, path);
+    if (filled > 0) note = StrCat("; ", filled, " gap-filled samples marked as such");
+  }
+  Say(options, StrCat("export: ", set.num_markers(), " beads x ", set.num_frames(), " frames -> ", path.string(), note));
 }
 
 CLI::App* ExportCommand(CLI::App* app) {
@@ -174,7 +197,8 @@ CLI::App* ExportCommand(CLI::App* app) {
   }
   CLI::App* exporter = app->add_subcommand(
       "export",
-      "Export derived data: by itself the 3-D beads as C3D, TRC or CSV (filled samples stay marked); "
+      "Export derived data: by itself the 3-D beads as C3D or CSV (filled samples stay marked) or TRC (filled "
+      "samples left out unless --trc-filled); "
       "`export units` the unit inventory for concatenative synthesis");
   exporter->require_subcommand(0, 1);
   return exporter;
@@ -232,6 +256,9 @@ void AddCaptureCommands(CLI::App* app) {
         ->check(CLI::IsMember({"c3d", "trc", "csv"}));
     exporter->add_option("--name", flags->name, "File name in the output folder (default beads.<format>)");
     exporter->add_flag("--raw", flags->raw, "Export the triangulated beads before gap filling");
+    exporter->add_flag("--trc-filled", flags->trc_filled,
+                       "TRC only: write the gap-filled samples as plain values (TRC cannot mark them, so by default "
+                       "they are left out as gaps)");
     exporter->callback([exporter, options, flags]() {
       if (exporter->get_subcommands().empty()) RunExport(*options, *flags);
     });

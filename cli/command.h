@@ -80,6 +80,7 @@ struct ExportFlags {
   std::string format = "c3d";  // --format c3d|trc|csv
   std::string name;            // --name: file name (default beads.<format>)
   bool raw = false;            // --raw: before gap filling
+  bool trc_filled = false;     // --trc-filled: TRC with the filled samples as plain values
 };
 void RunExport(const CommonOptions& options, const ExportFlags& flags);
 // The `export` step, created on first use: by itself it writes the 3-D beads

@@ -68,11 +68,12 @@ void ExpectError(Reader read, const fs::path& path, const std::string& where, co
 
 TEST(TrcIo, RoundTrip) {
   const MarkerSet set = MakeSet();
-  for (const char* units : {"mm", "m"}) {
-    SCOPED_TRACE(units);
+  for (const auto& [units, write_filled] : {std::pair<const char*, bool>{"mm", true}, {"m", true}, {"mm", false}}) {
+    SCOPED_TRACE(testing::Message() << units << (write_filled ? ", filled written" : ", filled left out"));
     const fs::path path = TempDir() / "round_trip.trc";
     TrcWriteOptions options;
     options.units = units;
+    options.write_filled = write_filled;
     WriteTrc(set, path, options);
     const MarkerSet read = ReadTrc(path);
     EXPECT_EQ(read.labels, set.labels);
@@ -81,8 +82,9 @@ TEST(TrcIo, RoundTrip) {
     ASSERT_EQ(read.num_frames(), 30);
     for (int64_t f = 0; f < 30; ++f) {
       for (int m = 0; m < 4; ++m) {
-        ASSERT_EQ(read.IsValid(f, m), set.IsValid(f, m));
-        if (!set.IsValid(f, m)) continue;
+        // By default a filled sample is a gap: never read back as measured.
+        ASSERT_EQ(read.IsValid(f, m), set.IsValid(f, m) && (write_filled || !set.IsFilled(f, m)));
+        if (!read.IsValid(f, m)) continue;
         // TRC cannot flag filled samples nor keep residuals and cameras.
         EXPECT_FALSE(read.IsFilled(f, m));
         EXPECT_TRUE(std::isnan(read.residual_m(f, m)));
@@ -235,8 +237,10 @@ TEST(MarkerIo, DispatchOnExtension) {
     EXPECT_EQ(read.labels, set.labels);
     EXPECT_EQ(read.first_frame, 11);
     EXPECT_EQ(read.num_frames(), 30);
+    // TRC leaves the filled samples out (TrcWriteOptions::write_filled).
+    const bool trc = std::string(name) == "m.trc";
     for (int64_t f = 0; f < 30; ++f) {
-      for (int m = 0; m < 4; ++m) EXPECT_EQ(read.IsValid(f, m), set.IsValid(f, m));
+      for (int m = 0; m < 4; ++m) EXPECT_EQ(read.IsValid(f, m), set.IsValid(f, m) && !(trc && set.IsFilled(f, m)));
     }
   }
   ExpectError(ReadMarkers, dir / "m.txt", ":", "expected .c3d, .trc or .csv");

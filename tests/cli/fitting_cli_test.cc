@@ -10,7 +10,9 @@
 #include <nlohmann/json.hpp>
 
 #include "capture/calibration_io.h"
+#include "capture/marker_io.h"
 #include "capture/marker_set.h"
+#include "core/strings.h"
 #include "core/trajectory_io.h"
 #include "fitting/articulatory_model.h"
 #include "tests/cli/cli_test_util.h"
@@ -91,6 +93,32 @@ TEST_F(FittingCli, RunGivesArticulationAndMeshes) {
       EXPECT_LT(params.value(f, k), model.parameter_max[k] + 0.5 * span) << "frame " << f << " " << model.pca.names[k];
     }
   }
+
+  // Export: C3D and CSV keep gap-filled samples marked; TRC cannot, so it
+  // leaves them out unless asked, and says so either way.
+  const MarkerSet filled_set = ReadMarkerSetBinary(derived / "beads_3d_filled");
+  int64_t filled = 0;
+  for (int64_t f = 0; f < filled_set.num_frames(); ++f) {
+    for (int m = 0; m < filled_set.num_markers(); ++m) filled += filled_set.IsFilled(f, m);
+  }
+  ASSERT_GT(filled, 0) << "the sample session should have gaps to fill";
+  const RunResult trc = RunFacework("export --format trc --session " + dir_->string());
+  ASSERT_EQ(trc.status, 0) << trc.out;
+  EXPECT_NE(trc.out.find(StrCat(filled, " gap-filled samples left out as gaps")), std::string::npos) << trc.out;
+  const MarkerSet from_trc = ReadMarkers(derived / "beads.trc");
+  const RunResult trc_filled =
+      RunFacework("export --format trc --trc-filled --name filled.trc --session " + dir_->string());
+  ASSERT_EQ(trc_filled.status, 0) << trc_filled.out;
+  EXPECT_NE(trc_filled.out.find("warning: "), std::string::npos) << trc_filled.out;
+  const MarkerSet with_filled = ReadMarkers(derived / "filled.trc");
+  EXPECT_EQ(with_filled.positions.CountValid() - from_trc.positions.CountValid(), 3 * filled);
+  const RunResult csv = RunFacework("export --format csv --session " + dir_->string());
+  ASSERT_EQ(csv.status, 0) << csv.out;
+  const MarkerSet from_csv = ReadMarkers(derived / "beads.csv");
+  EXPECT_EQ(from_csv.positions.flag_matrix(), filled_set.positions.flag_matrix());
+  const RunResult wrong = RunFacework("export --format csv --trc-filled --session " + dir_->string());
+  EXPECT_EQ(wrong.status, 1);
+  EXPECT_NE(wrong.out.find("--trc-filled applies to --format trc only"), std::string::npos) << wrong.out;
 
   // A recipe naming an unknown bead is refused with the file and place.
   const fs::path recipe = *dir_ / "bad_recipe.json";
