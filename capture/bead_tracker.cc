@@ -170,14 +170,45 @@ FrameLabels BeadTracker::Track(int64_t frame, const std::vector<std::vector<Bead
       gate_of_bead[b] = gate;
     }
     // Same-colour beads predicted on top of each other: a merged blob.
+    const auto close = [&](int b, int k) {
+      return pixel_of_bead[b] && pixel_of_bead[k] && beads_[k].colour == beads_[b].colour &&
+             (*pixel_of_bead[k] - *pixel_of_bead[b]).norm() < options_.min_separation_px;
+    };
     std::vector<char> merged(num_beads, 0);
+    // Two lost beads last seen close together would stay merged for ever
+    // (each is predicted where it was last seen): they are predicted at
+    // their places in the chart instead, moved with the head, and stay
+    // merged only while the detections of their colour around those places
+    // are still closer to each other than min_separation_px.
+    const auto lost = [&](int b) { return !state_[b].last && !TrackedPixel(state_[b], static_cast<size_t>(c)); };
     for (int b = 0; b < num_beads; ++b) {
-      if (!pixel_of_bead[b]) continue;
-      for (int k = b + 1; k < num_beads; ++k) {
-        if (pixel_of_bead[k] && beads_[k].colour == beads_[b].colour &&
-            (*pixel_of_bead[k] - *pixel_of_bead[b]).norm() < options_.min_separation_px) {
-          merged[b] = merged[k] = 1;
+      for (int k = b + 1; k < num_beads && lost(b); ++k) {
+        if (!close(b, k) || !lost(k)) continue;
+        std::vector<Eigen::Vector2d> near;
+        for (const int i : {b, k}) {
+          const std::optional<Eigen::Vector2d> at_chart = camera.Project(head_.Apply(beads_[i].chart_m));
+          pixel_of_bead[i] = at_chart && camera.InImage(*at_chart, -options_.gate_reacquire_px)
+                                 ? at_chart
+                                 : std::optional<Eigen::Vector2d>();
+          gate_of_bead[i] = options_.gate_reacquire_px;
+          if (!pixel_of_bead[i]) continue;
+          for (const BeadDetection& d : found) {
+            if (d.colour == beads_[b].colour && (d.centre_px - *pixel_of_bead[i]).norm() < gate_of_bead[i]) {
+              near.push_back(d.centre_px);
+            }
+          }
         }
+        for (size_t i = 0; i < near.size(); ++i) {
+          for (size_t j = 0; j < near.size(); ++j) {
+            const double separation = (near[i] - near[j]).norm();
+            if (separation > 0 && separation < options_.min_separation_px) merged[b] = merged[k] = 1;
+          }
+        }
+      }
+    }
+    for (int b = 0; b < num_beads; ++b) {
+      for (int k = b + 1; k < num_beads; ++k) {
+        if (close(b, k)) merged[b] = merged[k] = 1;
       }
     }
     for (int b = 0; b < num_beads; ++b) {

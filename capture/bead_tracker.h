@@ -44,6 +44,10 @@ struct BeadTrackerOptions {
   double ambiguity_ratio = 1.5;
   // Two beads of one colour whose predicted pixels are closer than this in a
   // camera look like one merged blob there: neither is labelled in it [px].
+  // Two such beads both lost (not labelled in the last frame) are predicted
+  // at their chart places instead, moved with the head, so that beads last
+  // seen together are found again once apart; they stay unlabelled while
+  // the detections of their colour around those places are this close.
   double min_separation_px = 6.0;
   // A detection much smaller than the bead's usual size in that camera (its
   // decaying maximum area) is a partly hidden bead whose centroid is biased:
