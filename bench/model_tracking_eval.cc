@@ -95,13 +95,14 @@ int main(int argc, char** argv) {
 
     // Baseline: least squares on the triangulated, filled beads.
     const Eigen::MatrixXd baseline = FitParametersToBeads(model, in_head);
-    // Start at the first frame with a head pose and baseline parameters.
-    std::vector<ModelStart> starts;
-    for (int64_t f = 0; f < n && starts.empty(); ++f) {
-      if (pose.world_from_head[f] && baseline.row(f).allFinite()) {
-        starts.push_back({f, *pose.world_from_head[f], baseline.row(f).transpose()});
-      }
+    // As `facework analyze`: a run per utterance, each starting at its first
+    // frame with a head pose and baseline parameters.
+    std::vector<int64_t> run_begins;
+    for (const Utterance& u : session.utterances) {
+      run_begins.push_back(measured.positions.time_base().CeilFrame(u.start_s));
     }
+    const std::vector<ModelStart> starts =
+        RunStarts(run_begins, n, [&](int64_t f) { return pose.world_from_head[static_cast<size_t>(f)]; }, baseline);
     if (starts.empty()) throw Error("model tracking eval: no frame with a head pose to start from");
 
     std::vector<ModelFrame> tracked;

@@ -1,5 +1,6 @@
 // facework fit / pca / analyze: head pose and the generic mesh fitted to the
 // speaker, the guided-PCA articulatory model, model-based tracking.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -195,17 +196,22 @@ void RunAnalyze(const CommonOptions& options, const AnalyzeFlags& flags) {
   }
   const Trajectory pose = ReadTrajectoryBinary(out / "head_pose.ftraj");
   const Eigen::MatrixXd start_params = FitParametersToBeads(model, in_head);
-  std::vector<ModelStart> starts;
-  for (int64_t f = 0; f < in_head.num_frames() && starts.empty(); ++f) {
-    const std::optional<Rigid3d> p = PoseInTrajectory(pose, f);
-    if (p && start_params.row(f).allFinite()) starts.push_back({f, *p, start_params.row(f).transpose()});
-  }
+  // A run per utterance (and one from the session's first usable frame):
+  // each starts from the beads' own parameters and head pose, so the runs
+  // are independent and go on --threads threads.
+  const TimeBase& time_base = in_head.positions.time_base();
+  std::vector<int64_t> run_begins;
+  for (const Utterance& u : session.utterances) run_begins.push_back(time_base.CeilFrame(u.start_s));
+  const std::vector<ModelStart> starts = RunStarts(
+      run_begins, in_head.num_frames(), [&](int64_t f) { return PoseInTrajectory(pose, f); }, start_params);
   if (starts.empty()) throw Error(StrCat((out / "head_pose.ftraj").string(), ": no frame with a head pose to start from"));
   StepJob step(options);
+  ModelTrackingOptions tracking;
+  tracking.num_threads = options.threads;
   const std::vector<ModelFrame> frames = TrackModelOverFrames(model, cameras, colour, detections, in_head.num_frames(),
-                                                              starts, ModelTrackingOptions{}, step.job());
+                                                              starts, tracking, step.job());
   step.Finish();
-  const TimeBase& tb = in_head.positions.time_base();
+  const TimeBase& tb = time_base;
   const Trajectory params = ModelParameterTrajectory(model, frames, tb);
   const fs::path folder = out / "articulation";
   CreateFolders(folder);

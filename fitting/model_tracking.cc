@@ -11,6 +11,7 @@
 
 #include "capture/assignment.h"
 #include "core/error.h"
+#include "core/parallel.h"
 #include "core/strings.h"
 #include "fitting/cost_functions/bead_projection_error.h"
 
@@ -195,32 +196,63 @@ ModelFrame ModelTracker::Track(const std::vector<const std::vector<BeadDetection
   return out;
 }
 
+std::vector<ModelStart> RunStarts(std::vector<int64_t> run_begins, int64_t num_frames,
+                                  const std::function<std::optional<Rigid3d>(int64_t)>& pose_at,
+                                  const Eigen::MatrixXd& params) {
+  FACEWORK_CHECK_EQ(params.rows(), num_frames);
+  run_begins.push_back(0);
+  std::sort(run_begins.begin(), run_begins.end());
+  run_begins.erase(std::unique(run_begins.begin(), run_begins.end()), run_begins.end());
+  std::vector<ModelStart> starts;
+  for (size_t i = 0; i < run_begins.size(); ++i) {
+    const int64_t end = i + 1 < run_begins.size() ? std::min(run_begins[i + 1], num_frames) : num_frames;
+    for (int64_t f = std::max<int64_t>(run_begins[i], 0); f < end; ++f) {
+      const std::optional<Rigid3d> pose = pose_at(f);
+      if (pose && params.row(f).allFinite()) {
+        starts.push_back({f, *pose, params.row(f).transpose()});
+        break;
+      }
+    }
+  }
+  return starts;
+}
+
 std::vector<ModelFrame> TrackModelOverFrames(const ArticulatoryModel& model, const std::vector<Camera>& cameras,
                                              const std::vector<int>& bead_colour,
                                              const std::vector<CameraDetections>& detections, int64_t num_frames,
                                              const std::vector<ModelStart>& starts,
                                              const ModelTrackingOptions& options, JobControl& job) {
   FACEWORK_CHECK_EQ(detections.size(), cameras.size());
-  ModelTracker tracker(model, cameras, bead_colour, options);
+  options.Check();
   std::vector<ModelFrame> out(static_cast<size_t>(num_frames));
-  size_t next_start = 0;
-  bool started = false;
-  job.Begin("model-based tracking", num_frames);
-  for (int64_t f = 0; f < num_frames; ++f) {
-    while (next_start < starts.size() && starts[next_start].frame < f) ++next_start;
-    if (next_start < starts.size() && starts[next_start].frame == f) {
-      tracker.Reset(starts[next_start].world_from_head, starts[next_start].params);
-      started = true;
+  // The runs [begin, end) from each start (in frame order, one per frame)
+  // to the next; frames before the first are left unfitted.
+  std::vector<const ModelStart*> run_starts;
+  for (const ModelStart& s : starts) {
+    if (s.frame < 0 || s.frame >= num_frames) continue;
+    if (!run_starts.empty() && run_starts.back()->frame >= s.frame) {
+      if (run_starts.back()->frame == s.frame) continue;  // the first of a frame's starts counts
+      FACEWORK_CHECK_MSG(false, "model tracking starts must come in frame order");
     }
-    if (started) {
-      std::vector<const std::vector<BeadDetection>*> frame(cameras.size());
+    run_starts.push_back(&s);
+  }
+  const int64_t first = run_starts.empty() ? num_frames : run_starts.front()->frame;
+  for (int64_t f = 0; f < first; ++f) out[static_cast<size_t>(f)].params = Eigen::VectorXd::Zero(model.num_parameters());
+  job.Begin("model-based tracking", num_frames);
+  job.Advance(first);
+  const int64_t runs = static_cast<int64_t>(run_starts.size());
+  ParallelFor(0, runs, ResolveNumThreads(options.num_threads), [&](int64_t r) {
+    ModelTracker tracker(model, cameras, bead_colour, options);
+    const ModelStart& start = *run_starts[static_cast<size_t>(r)];
+    const int64_t end = r + 1 < runs ? run_starts[static_cast<size_t>(r + 1)]->frame : num_frames;
+    tracker.Reset(start.world_from_head, start.params);
+    std::vector<const std::vector<BeadDetection>*> frame(cameras.size());
+    for (int64_t f = start.frame; f < end; ++f) {
       for (size_t c = 0; c < cameras.size(); ++c) frame[c] = detections[c].Find(f);
       out[static_cast<size_t>(f)] = tracker.Track(frame);
-    } else {
-      out[static_cast<size_t>(f)].params = Eigen::VectorXd::Zero(model.num_parameters());
+      job.Advance();
     }
-    job.Advance();
-  }
+  });
   return out;
 }
 

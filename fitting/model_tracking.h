@@ -2,6 +2,7 @@
 #define FACEWORK_FITTING_MODEL_TRACKING_H_
 
 #include <Eigen/Core>
+#include <functional>
 #include <optional>
 #include <vector>
 
@@ -43,6 +44,10 @@ struct ModelTrackingOptions {
   // Frames with fewer associated observations than this are not fitted:
   // they keep the prediction and are flagged.
   int min_observations = 12;
+  // TrackModelOverFrames(): the runs from one start to the next are
+  // independent (each begins with a Reset) and are tracked on this many
+  // threads (<= 0: all cores); results are identical for any count.
+  int num_threads = 1;
   void Check() const;
 };
 
@@ -109,13 +114,25 @@ class ModelTracker {
 // detections (by frame index; a camera without the frame is skipped), a
 // restart from `initial` at every frame given there (e.g. the first frame
 // with a head pose), frames before the first start left unfitted.
-// Progress: one unit per frame; cancellable. The frames run in order (each
-// depends on the previous one), so the result does not depend on threads.
+// Progress: one unit per frame; cancellable. Within a run from one start to
+// the next the frames go in order (each depends on the previous one); the
+// runs are independent and go in parallel (options.num_threads), so the
+// result does not depend on threads.
 struct ModelStart {
   int64_t frame = 0;
   Rigid3d world_from_head;
   Eigen::VectorXd params;
 };
+// The starts of independent runs: for each run, beginning at one of
+// run_begins (frames, any order; 0 is added) and ending where the next
+// begins, a start at its first frame f with a head pose pose_at(f) and
+// finite params.row(f) (e.g. the parameters fitted to the triangulated
+// beads); a run without such a frame gets none (the previous run goes on
+// through it). `facework analyze` and its evaluation run one per utterance.
+std::vector<ModelStart> RunStarts(std::vector<int64_t> run_begins, int64_t num_frames,
+                                  const std::function<std::optional<Rigid3d>(int64_t)>& pose_at,
+                                  const Eigen::MatrixXd& params);
+
 std::vector<ModelFrame> TrackModelOverFrames(const ArticulatoryModel& model, const std::vector<Camera>& cameras,
                                              const std::vector<int>& bead_colour,
                                              const std::vector<CameraDetections>& detections, int64_t num_frames,

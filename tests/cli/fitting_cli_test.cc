@@ -12,6 +12,7 @@
 #include "capture/calibration_io.h"
 #include "capture/marker_io.h"
 #include "capture/marker_set.h"
+#include "core/atomic_file.h"
 #include "core/strings.h"
 #include "core/trajectory_io.h"
 #include "fitting/articulatory_model.h"
@@ -119,6 +120,14 @@ TEST_F(FittingCli, RunGivesArticulationAndMeshes) {
   const RunResult wrong = RunFacework("export --format csv --trc-filled --session " + dir_->string());
   EXPECT_EQ(wrong.status, 1);
   EXPECT_NE(wrong.out.find("--trc-filled applies to --format trc only"), std::string::npos) << wrong.out;
+
+  // analyze runs each utterance on its own: the same on 1 and 2 threads.
+  const RunResult one = RunFacework("analyze --quiet --no-meshes --threads 1 --session " + dir_->string());
+  ASSERT_EQ(one.status, 0) << one.out;
+  const std::string params_one = ReadFile(derived / "articulation" / "session.ftraj");
+  const RunResult two = RunFacework("analyze --quiet --no-meshes --threads 2 --session " + dir_->string());
+  ASSERT_EQ(two.status, 0) << two.out;
+  EXPECT_EQ(ReadFile(derived / "articulation" / "session.ftraj"), params_one);
 
   // A recipe naming an unknown bead is refused with the file and place.
   const fs::path recipe = *dir_ / "bad_recipe.json";

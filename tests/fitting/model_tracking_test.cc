@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+#include <optional>
+
 #include <Eigen/Geometry>
 #include <cmath>
 
@@ -193,10 +196,48 @@ TEST(ModelTrackingTest, OverFramesIsTheSameAsFrameByFrameAndWritesTrajectories) 
   const Trajectory pose = ModelPoseTrajectory(all, TimeBase(100.0));
   EXPECT_EQ(pose.num_channels(), 9);
   EXPECT_DOUBLE_EQ(pose.value(20, 7), all[20].observations);
+
+  // Several starts: independent runs, the same on 1 and 3 threads, and each
+  // run equal to a tracker reset at its start.
+  const std::vector<ModelStart> starts = {{5, PoseAt(5), ParamsAt(5)},
+                                          {17, PoseAt(17), ParamsAt(17)},
+                                          {17, PoseAt(3), ParamsAt(3)},  // a second start of a frame is ignored
+                                          {30, PoseAt(30), ParamsAt(30)}};
+  ModelTrackingOptions one, three;
+  one.num_threads = 1;
+  three.num_threads = 3;
+  const std::vector<ModelFrame> a = TrackModelOverFrames(s.model, s.cameras, s.colour, detections, 40, starts, one);
+  const std::vector<ModelFrame> b = TrackModelOverFrames(s.model, s.cameras, s.colour, detections, 40, starts, three);
+  for (int f = 0; f < 40; ++f) {
+    EXPECT_EQ(a[f].params, b[f].params) << "frame " << f;
+    EXPECT_EQ(a[f].fitted, b[f].fitted) << "frame " << f;
+  }
+  for (int f = 5; f < 17; ++f) EXPECT_EQ(a[f].params, all[f].params) << "frame " << f;
+  ModelTracker from_17(s.model, s.cameras, s.colour, ModelTrackingOptions{});
+  from_17.Reset(PoseAt(17), ParamsAt(17));
+  for (int f = 17; f < 30; ++f) {
+    std::vector<const std::vector<BeadDetection>*> frame;
+    for (const auto& d : detections) frame.push_back(d.Find(f));
+    EXPECT_EQ(from_17.Track(frame).params, a[f].params) << "frame " << f;
+  }
 }
 
 // Beads partly hidden: their detections are off the bead's centre and the
 // detector gives them a low confidence. Tracking leaves them out by default.
+TEST(ModelTrackingTest, RunStartsAtTheFirstUsableFrameOfEachRun) {
+  Eigen::MatrixXd params = Eigen::MatrixXd::Ones(20, 2);
+  params(10, 0) = std::numeric_limits<double>::quiet_NaN();
+  const auto pose_at = [](int64_t f) { return f < 3 ? std::optional<Rigid3d>() : std::optional<Rigid3d>(Rigid3d()); };
+  // Runs from 0 (always), 10 (its frame 10 lacks parameters) and 15, given
+  // out of order and twice; a run beyond the frames gets nothing.
+  const std::vector<ModelStart> starts = RunStarts({15, 10, 15, 40}, 20, pose_at, params);
+  ASSERT_EQ(starts.size(), 3u);
+  EXPECT_EQ(starts[0].frame, 3);
+  EXPECT_EQ(starts[1].frame, 11);
+  EXPECT_EQ(starts[2].frame, 15);
+  EXPECT_TRUE(RunStarts({}, 20, [](int64_t) { return std::optional<Rigid3d>(); }, params).empty());
+}
+
 TEST(ModelTrackingTest, LowConfidenceDetectionsAreLeftOut) {
   const Scene s = MakeScene();
   const auto track = [&](double min_confidence, int* observations) {
