@@ -5,6 +5,7 @@
 #include <numeric>
 
 #include "core/error.h"
+#include "core/parallel.h"
 #include "core/point_alignment.h"
 #include "core/strings.h"
 
@@ -69,16 +70,21 @@ void RigidFillOptions::Check() const {
   if (!(max_rigidity_error_m > 0)) throw Error("rigid fill: the rigidity tolerance must be > 0 m");
 }
 
-int64_t FillGapsSpline(const SplineFillOptions& options, MarkerSet* set, const std::vector<int>& markers) {
+int64_t FillGapsSpline(const SplineFillOptions& options, MarkerSet* set, const std::vector<int>& markers,
+                       JobControl& job) {
   options.Check();
   std::vector<int> which = markers;
   if (which.empty()) {
     which.resize(set->num_markers());
     std::iota(which.begin(), which.end(), 0);
   }
-  int64_t filled = 0;
-  for (int m : which) {
-    FACEWORK_CHECK(m >= 0 && m < set->num_markers());
+  for (const int m : which) FACEWORK_CHECK(m >= 0 && m < set->num_markers());
+  job.Begin("spline fill", static_cast<int64_t>(which.size()));
+  // Each marker reads and writes only its own samples (SetFilled touches
+  // its channels and its column of the quality matrices).
+  std::vector<int64_t> filled(which.size(), 0);
+  ParallelFor(0, static_cast<int64_t>(which.size()), ResolveNumThreads(options.num_threads), [&](int64_t i) {
+    const int m = which[static_cast<size_t>(i)];
     for (const Gap& gap : FindGaps(*set, m)) {
       if (gap.end - gap.begin > options.max_gap_frames) continue;
       // Support: the valid samples nearest the gap on each side.
@@ -103,11 +109,14 @@ int64_t FillGapsSpline(const SplineFillOptions& options, MarkerSet* set, const s
           x[a] = NaturalSpline(t, y, static_cast<double>(f));
         }
         set->SetFilled(f, m, x);
-        ++filled;
+        ++filled[static_cast<size_t>(i)];
       }
     }
-  }
-  return filled;
+    job.Advance();
+  });
+  int64_t total = 0;
+  for (const int64_t n : filled) total += n;
+  return total;
 }
 
 int64_t FillGapsRigid(const RigidFillOptions& options, const std::vector<int>& body, MarkerSet* set) {

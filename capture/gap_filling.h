@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "capture/marker_set.h"
+#include "core/job.h"
 
 namespace facework {
 
@@ -19,12 +20,17 @@ namespace facework {
 struct SplineFillOptions {
   int max_gap_frames = 10;  // longer gaps are left alone
   int support_frames = 6;   // valid samples used on each side of the gap
+  // Markers are filled on this many threads (<= 0: all cores); each reads
+  // and writes only itself, so results are identical for any count.
+  int num_threads = 1;
   void Check() const;
 };
 
 // Natural cubic spline, per axis, through up to support_frames valid samples
-// on each side of the gap (Vicon Nexus's "spline fill").
-int64_t FillGapsSpline(const SplineFillOptions& options, MarkerSet* set, const std::vector<int>& markers = {});
+// on each side of the gap (Vicon Nexus's "spline fill"). Progress: one unit
+// per marker; cancellable.
+int64_t FillGapsSpline(const SplineFillOptions& options, MarkerSet* set, const std::vector<int>& markers = {},
+                       JobControl& job = NullJob());
 
 struct RigidFillOptions {
   int max_gap_frames = 200;

@@ -144,7 +144,10 @@ void RunFill(const CommonOptions& options, const FillFlags& flags) {
   const int64_t by_body = rigid.size() >= 4 ? FillGapsRigid(rigid_options, rigid, &set) : 0;
   SplineFillOptions spline;
   spline.max_gap_frames = flags.max_gap;
-  const int64_t by_spline = FillGapsSpline(spline, &set);
+  spline.num_threads = options.threads;
+  StepJob step(options);
+  const int64_t by_spline = FillGapsSpline(spline, &set, {}, step.job());
+  step.Finish();
   WriteMarkerSetBinary(set, out / "beads_3d_filled");
   Say(options, StrCat("fill: ", gaps_before, " gaps; filled ", by_spline, " by spline (<= ", flags.max_gap,
                       " frames), ", by_body, " by the head's rigid body, ", pattern, " by pattern -> ",

@@ -52,6 +52,23 @@ TEST(GapFillingTest, SplineFillsShortGapsOnlyAndFlagsThem) {
   EXPECT_THROW(FillGapsSpline(options, &set), Error);
 }
 
+TEST(GapFillingTest, SplineFillIsTheSameOnAnyThreadCount) {
+  MarkerSet set = MakeSmooth(9, 120);
+  for (int m = 0; m < 9; ++m) {
+    for (int f = 10 + 7 * m; f < 14 + 8 * m; ++f) set.SetGap(f, m);
+  }
+  MarkerSet one = set, four = set;
+  SplineFillOptions options;
+  options.num_threads = 1;
+  const int64_t a = FillGapsSpline(options, &one);
+  options.num_threads = 4;
+  const int64_t b = FillGapsSpline(options, &four);
+  EXPECT_GT(a, 0);
+  EXPECT_EQ(a, b);
+  EXPECT_TRUE(one.positions == four.positions);
+  EXPECT_EQ(one.camera_mask, four.camera_mask);
+}
+
 TEST(GapFillingTest, RigidFillFollowsTheBody) {
   // Four markers on a rotating, translating body.
   const std::vector<Eigen::Vector3d> body = {{0, 0, 0}, {0.05, 0, 0}, {0, 0.04, 0}, {0.01, 0.02, 0.03}};
