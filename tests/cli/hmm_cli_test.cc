@@ -204,6 +204,23 @@ TEST_F(HmmCli, TrainingPrintsItsIterationsAndReportsFlooredVariances) {
   EXPECT_TRUE(fs::exists(*dir_ / "models_flat" / "models.json"));
 }
 
+// The other meaning of "gestural boundaries" (issue 6, part 6): retraining
+// on the unconstrained alignment itself; an unknown mode is named.
+TEST_F(HmmCli, PhaseOnTheAlignmentItself) {
+  const std::string corpus = (*dir_ / "corpus").string(), models = (*dir_ / "models_alignment").string();
+  const RunResult phase =
+      RunFacework("phase " + corpus + " --ci --boundaries alignment --iterations 1 --models " + models);
+  ASSERT_EQ(phase.status, 0) << phase.out;
+  EXPECT_NE(phase.out.find("phase: iteration 1"), std::string::npos) << phase.out;
+  EXPECT_TRUE(fs::exists(fs::path(models) / "phasing_model.json"));
+  const RunResult evaluate = RunFacework("evaluate " + corpus + " --models " + models);
+  ASSERT_EQ(evaluate.status, 0) << evaluate.out;
+  EXPECT_NE(evaluate.out.find("evaluate: phased"), std::string::npos) << evaluate.out;
+  const RunResult bad = RunFacework("phase " + corpus + " --boundaries guess --models " + models);
+  EXPECT_EQ(bad.status, 1);
+  EXPECT_NE(bad.out.find("--boundaries: expected lags or alignment, got \"guess\""), std::string::npos) << bad.out;
+}
+
 TEST_F(HmmCli, BadInputIsOneLine) {
   const RunResult missing = RunFacework("evaluate " + (*dir_ / "corpus").string() + " --models " +
                                         (*dir_ / "no_models").string());

@@ -9,6 +9,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/random.h"
+#include "tests/hmm/test_util.h"
 
 namespace facework {
 namespace {
@@ -95,8 +96,12 @@ TEST(GuidedPcaTest, FrameSubsetsAndCombinations) {
   EXPECT_GT(std::abs(Correlation(a.col(1), s.truth.col(1))), 0.9);
   // Errors: an empty subset, a missing class vector, a subset that does not vary.
   steps[0].frames.classes = {"nowhere"};
-  EXPECT_THROW(FitGuidedPca(s.data, steps, classes), Error);
-  EXPECT_THROW(FitGuidedPca(s.data, steps, {}), Error);  // classes needed, none given
+  EXPECT_ERROR_CONTAINS(FitGuidedPca(s.data, steps, classes), "selects 0 frames; expected at least 2");
+  EXPECT_ERROR_CONTAINS(FitGuidedPca(s.data, steps, {}),  // classes needed, none given
+                        "selects frames by phone class, but 0 classes were given for 400 frames");
+  steps[0].frames.kind = FrameSelector::Kind::kList;
+  steps[0].frames.frames = {3, 400};
+  EXPECT_ERROR_CONTAINS(FitGuidedPca(s.data, steps, classes), ": frame 400 is outside [0, 400)");
   EXPECT_NO_THROW(FitGuidedPca(s.data, Recipe(), {}));   // none needed
 }
 
