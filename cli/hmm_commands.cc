@@ -44,7 +44,7 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr const char* kModelsFormat = "facework-hmm-models";
-constexpr int kModelsFormatVersion = 2;
+constexpr int kModelsFormatVersion = 3;  // 3: "windows"
 
 struct HmmFlags {
   CommonOptions common;
@@ -63,6 +63,10 @@ struct HmmFlags {
   std::string bead_model;           // evaluate: an articulatory model, for RMSE in mm
   bool hsmm = false;                // align: with the state durations
   bool gv = false;                  // synthesize, evaluate: generation with global variance
+  std::string mlpg_edges = "replicate";  // synthesize, evaluate: replicate (HTK) or hts
+  int states = 3;                   // train, phase: emitting states per model
+  int delta_width = 0;              // train, phase: HTK regression widths (0: HTS's windows)
+  int acceleration_width = 0;
   int iterations = 3;
   double mdl_factor = 1.0;
 };
@@ -74,12 +78,13 @@ struct CorpusUtterance {
 };
 
 struct LoadedCorpus {
+  DeltaWindows windows;  // the features' dynamic windows
   std::vector<CorpusUtterance> utterances;
   std::vector<std::string> channels;
   double frame_period_s = 0.01;
 };
 
-LoadedCorpus LoadCorpus(const HmmFlags& f) {
+LoadedCorpus LoadCorpus(const HmmFlags& f, const DeltaWindows& windows) {
   if (f.params != "measured" && f.params != "ground_truth") {
     throw Error(StrCat("--params: expected measured or ground_truth, got ", Quote(f.params)));
   }
@@ -92,6 +97,7 @@ LoadedCorpus LoadCorpus(const HmmFlags& f) {
   }
   const JsonValue list = root.Member("utterances");
   LoadedCorpus corpus;
+  corpus.windows = windows;
   for (size_t i = 0; i < list.ArraySize(); ++i) {
     const JsonValue u = list.Element(i);
     const std::string id = u.Member("id").Identifier();
@@ -129,7 +135,7 @@ LoadedCorpus LoadCorpus(const HmmFlags& f) {
     const IntervalTier* phones = doc.FindIntervalTier("phones");
     if (phones == nullptr) throw Error(StrCat(labels, ": expected a tier \"phones\""));
     CorpusUtterance utt;
-    utt.data = MakeTrainingUtterance(id, trajectory, *phones, DeltaWindows());
+    utt.data = MakeTrainingUtterance(id, trajectory, *phones, windows);
     utt.time_base = UtteranceTimeBase(trajectory, *phones);
     utt.set = u.Member("set").String();
     corpus.utterances.push_back(std::move(utt));
@@ -150,8 +156,20 @@ std::vector<const CorpusUtterance*> Select(const LoadedCorpus& corpus, const std
   return out;
 }
 
-PhasingTrainingOptions LoopOptions(const HmmFlags& f, const LoadedCorpus& corpus) {
+// The windows of --delta-width / --acceleration-width (HTK regression
+// widths), or HTS's {-0.5, 0, 0.5} and {1, -2, 1}.
+DeltaWindows TrainingWindows(const HmmFlags& f) {
+  if (f.delta_width == 0 && f.acceleration_width == 0) return DeltaWindows();
+  if (f.delta_width < 1) throw Error("--acceleration-width needs --delta-width >= 1");
+  return DeltaWindows::FromRegressionWidths(f.delta_width, f.acceleration_width);
+}
+
+PhasingTrainingOptions LoopOptions(const HmmFlags& f, const LoadedCorpus& corpus, const DeltaWindows& windows) {
   PhasingTrainingOptions options;
+  options.windows = windows;
+  options.training.num_states = f.states;
+  // Every segment holds a frame per state at least.
+  options.min_segment_frames = std::max(options.min_segment_frames, f.states);
   options.training.num_threads = f.common.threads;
   // Every training iteration, as HTK's tools print them: the log-likelihood
   // per frame before the update (its convergence) and the variances left at
@@ -221,6 +239,9 @@ void SaveModels(const PhasedModels& models, const LoadedCorpus& corpus, const st
   json["channels"] = corpus.channels;
   json["frame_period_s"] = corpus.frame_period_s;
   json["min_segment_frames"] = min_segment_frames;
+  nlohmann::json windows = nlohmann::json::array();
+  for (int w = 1; w < corpus.windows.num_windows(); ++w) windows.push_back(corpus.windows.coefficients(w));
+  json["windows"] = windows;
   json["storage"] = binary ? "binary" : "text";
   WriteFileAtomically(folder / "models.json", json.dump(1) + "\n");
 }
@@ -232,6 +253,7 @@ struct LoadedModels {
   int min_segment_frames = 3;
   bool has_phasing = false;
   std::optional<GlobalVariance> global_variance;  // gv.json, when the folder has one
+  DeltaWindows windows;                           // the features' windows (HTS's before format 3)
 };
 
 LoadedModels LoadModels(const fs::path& folder) {
@@ -259,6 +281,21 @@ LoadedModels LoadModels(const fs::path& folder) {
   for (size_t i = 0; i < channels.ArraySize(); ++i) loaded.channels.push_back(channels.Element(i).String());
   loaded.frame_period_s = root.Member("frame_period_s").PositiveNumber();
   loaded.min_segment_frames = static_cast<int>(root.Member("min_segment_frames").IntegerInRange(1, 1000));
+  if (version >= 3) {
+    const JsonValue windows = root.Member("windows");
+    std::vector<std::vector<double>> dynamic;
+    for (size_t w = 0; w < windows.ArraySize(); ++w) {
+      const JsonValue window = windows.Element(w);
+      std::vector<double> coefficients;
+      for (size_t k = 0; k < window.ArraySize(); ++k) coefficients.push_back(window.Element(k).Number());
+      dynamic.push_back(std::move(coefficients));
+    }
+    try {
+      loaded.windows = DeltaWindows::FromCoefficients(dynamic);
+    } catch (const Error& e) {
+      throw Error(StrCat(index.string(), ": \"windows\": ", e.what()));
+    }
+  }
   if (storage == "binary") {
     loaded.models.set = ReadHmmModelSetBinary(folder / "models.fwhmm");
   } else {
@@ -289,8 +326,9 @@ std::vector<TrainingUtterance> TrainingSet(const LoadedCorpus& corpus) {
 }
 
 void RunTrain(const HmmFlags& f) {
-  const LoadedCorpus corpus = LoadCorpus(f);
-  PhasingTrainingOptions options = LoopOptions(f, corpus);
+  const DeltaWindows windows = TrainingWindows(f);
+  const LoadedCorpus corpus = LoadCorpus(f, windows);
+  PhasingTrainingOptions options = LoopOptions(f, corpus, windows);
   const std::vector<TrainingUtterance> train = TrainingSet(corpus);
   std::vector<std::string> warnings;
   const PhasedModels models = TrainOnBoundaries(train, options, &warnings);
@@ -302,8 +340,9 @@ void RunTrain(const HmmFlags& f) {
 }
 
 void RunPhase(const HmmFlags& f) {
-  const LoadedCorpus corpus = LoadCorpus(f);
-  PhasingTrainingOptions options = LoopOptions(f, corpus);
+  const DeltaWindows windows = TrainingWindows(f);
+  const LoadedCorpus corpus = LoadCorpus(f, windows);
+  PhasingTrainingOptions options = LoopOptions(f, corpus, windows);
   options.on_iteration = [&](const PhasingIteration& it, const PhasedModels&) {
     char line[200];
     std::snprintf(line, sizeof line,
@@ -331,8 +370,8 @@ void RunPhase(const HmmFlags& f) {
 
 void RunAlign(const HmmFlags& f) {
   if (f.out.empty()) throw Error("align: --out is required");
-  const LoadedCorpus corpus = LoadCorpus(f);
   const LoadedModels m = LoadModels(f.models);
+  const LoadedCorpus corpus = LoadCorpus(f, m.windows);
   CheckChannels(m, corpus);
   std::vector<TrainingUtterance> data;
   const std::vector<const CorpusUtterance*> selected = Select(corpus, f.set);
@@ -365,6 +404,13 @@ void RunAlign(const HmmFlags& f) {
 // Plain MLPG, or with --gv generation with the models' global variance.
 SynthesisOptions GenerationOptions(const HmmFlags& f, const LoadedModels& m) {
   SynthesisOptions options;
+  if (f.mlpg_edges != "replicate" && f.mlpg_edges != "hts") {
+    throw Error(StrCat("--mlpg-edges: expected replicate or hts, got ", Quote(f.mlpg_edges)));
+  }
+  // HTS_engine and SPTK drop the dynamic windows that reach past the
+  // utterance; by default they see the edge frames replicated, as the
+  // features were computed (delta_windows.h).
+  options.mlpg.ignore_truncated_windows = f.mlpg_edges == "hts";
   if (!f.gv) return options;
   if (!m.global_variance) {
     throw Error(StrCat((fs::path(f.models) / "gv.json").string(),
@@ -380,8 +426,8 @@ SynthesisOptions GenerationOptions(const HmmFlags& f, const LoadedModels& m) {
 
 void RunSynthesize(const HmmFlags& f) {
   if (f.out.empty()) throw Error("synthesize: --out is required");
-  const LoadedCorpus corpus = LoadCorpus(f);
   LoadedModels m = LoadModels(f.models);
+  const LoadedCorpus corpus = LoadCorpus(f, m.windows);
   CheckChannels(m, corpus);
   const bool phased = m.has_phasing && !f.no_phasing;
   const SynthesisOptions generation = GenerationOptions(f, m);
@@ -392,7 +438,7 @@ void RunSynthesize(const HmmFlags& f) {
   CreateFolders(f.out);
   for (const CorpusUtterance* u : selected) {
     const SynthesisResult r = SynthesizePhased(u->data.id, u->data.segments, m.models, phased, m.frame_period_s,
-                                               m.min_segment_frames, DeltaWindows(), u->time_base, m.channels,
+                                               m.min_segment_frames, m.windows, u->time_base, m.channels,
                                                generation);
     WriteTrajectoryBinary(r.parameters, fs::path(f.out) / (u->data.id + ".ftraj"));
   }
@@ -402,8 +448,8 @@ void RunSynthesize(const HmmFlags& f) {
 }
 
 void RunEvaluate(const HmmFlags& f) {
-  const LoadedCorpus corpus = LoadCorpus(f);
   LoadedModels m = LoadModels(f.models);
+  const LoadedCorpus corpus = LoadCorpus(f, m.windows);
   CheckChannels(m, corpus);
   const std::vector<const CorpusUtterance*> selected = Select(corpus, f.set);
   std::vector<std::vector<LabelledSegment>> labels;
@@ -428,7 +474,7 @@ void RunEvaluate(const HmmFlags& f) {
     double bead_sse = 0;  // [m^2] x frames
     for (const CorpusUtterance* u : selected) {
       const SynthesisResult r = SynthesizePhased(u->data.id, u->data.segments, m.models, phased, m.frame_period_s,
-                                                 m.min_segment_frames, DeltaWindows(), u->time_base, m.channels,
+                                                 m.min_segment_frames, m.windows, u->time_base, m.channels,
                                                  generation);
       const int64_t used = AddSquaredErrors(u->data, r.parameters, &sse);
       frames += used;
@@ -476,6 +522,23 @@ void AddTrainingOptions(CLI::App* c, HmmFlags* f) {
   c->add_option("--mdl-factor", f->mdl_factor, "MDL threshold factor of state tying (default 1)");
   c->add_flag("--binary", f->binary,
               "Store the HMMs in one exact binary file (models.fwhmm) instead of HTK text MMFs (cmp.mmf, dur.mmf)");
+  c->add_option("--states", f->states, "Emitting states per model (default 3)")->check(CLI::Range(1, 20));
+  c->add_option("--delta-width", f->delta_width,
+                "Delta window as HTK's regression over +-N frames (default: HTS's {-0.5, 0, 0.5}); saved with the "
+                "models, so that generation uses the same windows")
+      ->check(CLI::Range(0, 20));
+  c->add_option("--acceleration-width", f->acceleration_width,
+                "Acceleration as HTK's regression over +-N frames of the deltas (0: none, with --delta-width)")
+      ->check(CLI::Range(0, 20));
+}
+
+void AddGenerationOptions(CLI::App* c, HmmFlags* f) {
+  c->add_flag("--gv", f->gv,
+              "Generation with global variance (the models' gv.json): trajectories as varied as the training "
+              "data, at some cost in RMSE");
+  c->add_option("--mlpg-edges", f->mlpg_edges,
+                "Dynamic windows at the utterance's edges: replicate (the first and last frame, as the features "
+                "were computed; default) or hts (left out, as HTS_engine and SPTK mlpg do)");
 }
 
 }  // namespace
@@ -520,9 +583,7 @@ void AddHmmCommands(CLI::App* app) {
     c->add_option("--out", f->out, "Folder for <id>.ftraj")->required();
     c->add_option("--set", f->set, "Utterances: train, test (default) or all");
     c->add_flag("--no-phasing", f->no_phasing, "Ignore the phasing model: synthesise on the acoustic boundaries");
-    c->add_flag("--gv", f->gv,
-                "Generation with global variance (the models' gv.json): trajectories as varied as the training "
-                "data, at some cost in RMSE");
+    AddGenerationOptions(c, f.get());
     c->callback([f]() { RunSynthesize(*f); });
   }
   {
@@ -531,7 +592,7 @@ void AddHmmCommands(CLI::App* app) {
     AddCorpusOptions(c, f.get(), false);
     c->add_option("--set", f->set, "Utterances: train, test (default) or all");
     c->add_flag("--no-phasing", f->no_phasing, "Only the acoustic boundaries");
-    c->add_flag("--gv", f->gv, "Generation with global variance (the models' gv.json)");
+    AddGenerationOptions(c, f.get());
     c->add_option("--bead-model", f->bead_model,
                   "An articulatory model (model.json of `facework pca`, parameters named as the channels): also "
                   "the RMS distance on its beads [mm]");

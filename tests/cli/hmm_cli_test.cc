@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "core/atomic_file.h"
 #include "core/trajectory.h"
 #include "core/trajectory_io.h"
 #include "fitting/articulatory_model.h"
@@ -219,6 +220,38 @@ TEST_F(HmmCli, PhaseOnTheAlignmentItself) {
   const RunResult bad = RunFacework("phase " + corpus + " --boundaries guess --models " + models);
   EXPECT_EQ(bad.status, 1);
   EXPECT_NE(bad.out.find("--boundaries: expected lags or alignment, got \"guess\""), std::string::npos) << bad.out;
+}
+
+// --states and HTK regression windows: saved with the models, so evaluate
+// and synthesize build the same features and generate with the same W;
+// --mlpg-edges hts changes the result a little.
+TEST_F(HmmCli, StatesAndWindowsAreConfigurable) {
+  const std::string corpus = (*dir_ / "corpus").string();
+  const fs::path models = *dir_ / "models_windows";
+  const RunResult train = RunFacework("train " + corpus + " --ci --states 5 --delta-width 2 --acceleration-width 1 "
+                                      "--models " + models.string());
+  ASSERT_EQ(train.status, 0) << train.out;
+  const HmmModelSet set = ReadHtkMmf(models / "cmp.mmf");
+  ASSERT_FALSE(set.models.empty());
+  EXPECT_EQ(set.models[0].num_states(), 5);
+  // 6 channels x (static + delta + acceleration).
+  EXPECT_EQ(set.vector_size, 18);
+  const std::string index = ReadFile(models / "models.json");
+  EXPECT_NE(index.find("\"format_version\": 3"), std::string::npos) << index;
+  EXPECT_NE(index.find("\"windows\""), std::string::npos) << index;
+  const RunResult replicate = RunFacework("evaluate " + corpus + " --no-phasing --models " + models.string());
+  const RunResult hts = RunFacework("evaluate " + corpus + " --no-phasing --mlpg-edges hts --models " + models.string());
+  ASSERT_EQ(replicate.status, 0) << replicate.out;
+  ASSERT_EQ(hts.status, 0) << hts.out;
+  EXPECT_NE(replicate.out, hts.out);
+  const RunResult bad = RunFacework("evaluate " + corpus + " --mlpg-edges zero --models " + models.string());
+  EXPECT_EQ(bad.status, 1);
+  EXPECT_NE(bad.out.find("--mlpg-edges: expected replicate or hts, got \"zero\""), std::string::npos) << bad.out;
+  const RunResult accel_only = RunFacework("train " + corpus + " --ci --acceleration-width 1 --models " +
+                                           (*dir_ / "models_bad").string());
+  EXPECT_EQ(accel_only.status, 1);
+  EXPECT_NE(accel_only.out.find("--acceleration-width needs --delta-width >= 1"), std::string::npos)
+      << accel_only.out;
 }
 
 TEST_F(HmmCli, BadInputIsOneLine) {
