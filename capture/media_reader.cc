@@ -2,10 +2,32 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/strings.h"
 
 namespace facework {
+namespace {
+
+// Whether the bytes of an image file end as a complete file of their format
+// does: a JPEG (FF D8 ...) with its end-of-image marker FF D9 (encoders may
+// pad a few bytes after it), a PNG with its IEND chunk. A truncated file
+// would otherwise decode with its lost rows grey (libjpeg warns and goes
+// on), a wrong frame rather than an error. Other formats are not checked.
+bool EndsComplete(const std::string& bytes) {
+  const auto tail_has = [&](const std::string& marker, size_t within) {
+    const size_t from = bytes.size() > within ? bytes.size() - within : 0;
+    return bytes.find(marker, from) != std::string::npos;
+  };
+  const auto byte = [&](size_t i) { return static_cast<unsigned char>(bytes[i]); };
+  if (bytes.size() >= 2 && byte(0) == 0xFF && byte(1) == 0xD8) {
+    return tail_has(std::string("\xFF\xD9", 2), 64);
+  }
+  if (bytes.size() >= 8 && bytes.compare(0, 8, "\x89PNG\r\n\x1A\n", 8) == 0) return tail_has("IEND", 16);
+  return true;
+}
+
+}  // namespace
 
 FrameReader::FrameReader(const Session& session, const MediaSource& source, const std::string& what,
                          int expected_width, int expected_height)
@@ -48,7 +70,17 @@ cv::Mat FrameReader::Read(int64_t index) {
   cv::Mat frame;
   if (source_.kind == MediaSource::Kind::kImageSequence) {
     const std::string path = session_.Resolve(source_.ImagePath(index)).string();
-    frame = cv::imread(path, cv::IMREAD_COLOR);
+    std::string bytes;
+    try {
+      bytes = ReadFile(path);
+    } catch (const Error&) {
+      throw Error(StrCat(what_, ": ", path, ": cannot read the image (missing or unreadable)"));
+    }
+    if (!EndsComplete(bytes)) {
+      throw Error(StrCat(what_, ": ", path, ": truncated image (", bytes.size(),
+                         " bytes, no end-of-image marker); expected a complete JPEG or PNG file"));
+    }
+    frame = cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8UC1, bytes.data()), cv::IMREAD_COLOR);
     if (frame.empty()) throw Error(StrCat(what_, ": ", path, ": cannot decode the image (corrupt or not an image)"));
     CheckSize(frame, path);
     return frame;

@@ -1,10 +1,9 @@
 #include "hmm/global_variance.h"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <exception>
-
-#include <Eigen/Dense>
 #include <nlohmann/json.hpp>
 
 #include "core/atomic_file.h"
@@ -37,8 +36,13 @@ class GvProblem {
  public:
   GvProblem(const mlpg_internal::NormalEquations& equations, int64_t p, double hmm_weight, double gv_mean,
             double gv_variance)
-      : band_(equations.band), rhs_(equations.rhs), p_(p), omega_(hmm_weight), mu_(gv_mean),
-        precision_(1.0 / gv_variance), n_(static_cast<double>(equations.rhs.size())) {}
+      : band_(equations.band),
+        rhs_(equations.rhs),
+        p_(p),
+        omega_(hmm_weight),
+        mu_(gv_mean),
+        precision_(1.0 / gv_variance),
+        n_(static_cast<double>(equations.rhs.size())) {}
 
   double Objective(const std::vector<double>& c) const {
     mlpg_internal::MultiplyBand(band_, p_, c, &rc_);
@@ -93,7 +97,7 @@ class GvProblem {
     // Woodbury: (B + U C U')^-1 g.
     const int k = full ? 2 : 1;
     Eigen::Matrix2d capacitance = Eigen::Matrix2d::Zero();
-    capacitance(0, 0) = 1.0 / beta;  // C^-1
+    capacitance(0, 0) = 1.0 / beta;               // C^-1
     if (k == 2) capacitance(1, 1) = -n_ / alpha;  // C^-1
     step_ = gradient_;
     mlpg_internal::SolveFactoredBand(factored_, p_, &step_);
@@ -112,8 +116,8 @@ class GvProblem {
       }
       for (size_t t = 0; t < T; ++t) uy(i) += (i == 0 ? e_[t] : 1.0) * step_[t];
     }
-    const Eigen::Vector2d w = k == 2 ? Eigen::Vector2d(capacitance.inverse() * uy)
-                                     : Eigen::Vector2d(uy(0) / capacitance(0, 0), 0.0);
+    const Eigen::Vector2d w =
+        k == 2 ? Eigen::Vector2d(capacitance.inverse() * uy) : Eigen::Vector2d(uy(0) / capacitance(0, 0), 0.0);
     for (int j = 0; j < k; ++j) {
       for (size_t t = 0; t < T; ++t) step_[t] -= z_[j][t] * w(j);
     }
@@ -248,7 +252,8 @@ GlobalVariance EstimateGlobalVariance(const std::vector<TrainingUtterance>& utte
     for (size_t d = 0; d < dims; ++d) {
       column.clear();
       for (int64_t t = 0; t < u.num_frames(); ++t) {
-        if (u.valid.empty() || u.valid[static_cast<size_t>(t)]) column.push_back(u.features(t, static_cast<Eigen::Index>(d)));
+        if (u.valid.empty() || u.valid[static_cast<size_t>(t)])
+          column.push_back(u.features(t, static_cast<Eigen::Index>(d)));
       }
       double mean = 0.0, variance = 0.0;
       MeanAndVariance(column, &mean, &variance);

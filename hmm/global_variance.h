@@ -1,13 +1,12 @@
 #ifndef FACEWORK_HMM_GLOBAL_VARIANCE_H_
 #define FACEWORK_HMM_GLOBAL_VARIANCE_H_
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <filesystem>
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "hmm/delta_windows.h"
 #include "hmm/mlpg.h"
@@ -77,8 +76,8 @@ struct GvGenerationOptions {
 // How generation with GV went, per static dimension.
 struct GvGenerationReport {
   std::vector<int> iterations;
-  std::vector<double> mlpg_variance;    // v_d of the MLPG trajectory
-  std::vector<double> final_variance;   // v_d of the result
+  std::vector<double> mlpg_variance;      // v_d of the MLPG trajectory
+  std::vector<double> final_variance;     // v_d of the result
   std::vector<double> initial_objective;  // of the MLPG trajectory
   std::vector<double> final_objective;    // of the result (>= initial_objective)
 };

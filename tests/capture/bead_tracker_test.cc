@@ -51,7 +51,8 @@ std::vector<std::vector<BeadDetection>> Detect(const std::vector<Camera>& camera
   for (size_t c = 0; c < cameras.size(); ++c) {
     for (size_t b = 0; b < x.size(); ++b) {
       bool is_hidden = false;
-      for (const auto& [camera, bead] : hidden) is_hidden |= camera == static_cast<int>(c) && bead == static_cast<int>(b);
+      for (const auto& [camera, bead] : hidden)
+        is_hidden |= camera == static_cast<int>(c) && bead == static_cast<int>(b);
       if (is_hidden) continue;
       BeadDetection d;
       d.centre_px = *cameras[c].Project(x[b]) + 0.05 * Eigen::Vector2d(rng->Normal(), rng->Normal());

@@ -53,6 +53,42 @@ TEST_F(MediaReaderTest, ImageSequence) {
   }
 }
 
+// A truncated JPEG or PNG is an error naming the file, not a frame whose
+// lost rows decode grey; a missing one is named too.
+TEST_F(MediaReaderTest, TruncatedAndMissingImages) {
+  const fs::path dir = session_.directory / "frames";
+  cv::Mat image(48, 64, CV_8UC3, cv::Scalar(10, 200, 30));
+  cv::randu(image, cv::Scalar::all(0), cv::Scalar::all(255));  // incompressible: a long file
+  ASSERT_TRUE(cv::imwrite((dir / "0.jpg").string(), image));
+  ASSERT_TRUE(cv::imwrite((dir / "1.jpg").string(), image));
+  ASSERT_TRUE(cv::imwrite((dir / "2.png").string(), image));
+  ASSERT_TRUE(cv::imwrite((dir / "3.png").string(), image));
+  const std::string jpeg = ReadFile(dir / "1.jpg"), png = ReadFile(dir / "3.png");
+  WriteFileAtomically(dir / "1.jpg", jpeg.substr(0, jpeg.size() / 2));
+  WriteFileAtomically(dir / "3.png", png.substr(0, png.size() - 20));
+  MediaSource source;
+  source.kind = MediaSource::Kind::kImageSequence;
+  source.num_frames = 4;
+  const auto error_of = [&](const std::string& pattern, int64_t index) {
+    source.path = pattern;
+    FrameReader reader(session_, source, "camera c", 64, 48);
+    try {
+      reader.Read(index);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(error_of("frames/%d.jpg", 0), "");
+  EXPECT_EQ(error_of("frames/%d.png", 2), "");
+  EXPECT_NE(error_of("frames/%d.jpg", 1).find("1.jpg: truncated image ("), std::string::npos)
+      << error_of("frames/%d.jpg", 1);
+  EXPECT_NE(error_of("frames/%d.png", 3).find("3.png: truncated image"), std::string::npos);
+  EXPECT_NE(error_of("frames/%d.jpg", 2).find("2.jpg: cannot read the image (missing or unreadable)"),
+            std::string::npos)
+      << error_of("frames/%d.jpg", 2);
+}
+
 TEST_F(MediaReaderTest, CorruptVideo) {
   WriteFileAtomically(session_.directory / "broken.avi", std::string(1000, 'x'));
   MediaSource source;

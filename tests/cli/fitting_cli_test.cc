@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -157,6 +158,67 @@ TEST_F(FittingCli, RunGivesArticulationAndMeshes) {
   const RunResult raw = RunFacework("track --quiet --no-phase-correction --session " + dir_->string());
   ASSERT_EQ(raw.status, 0) << raw.out;
   EXPECT_EQ(phase_offsets(), 0u);
+}
+
+
+// Bad capture input, each one line naming the file or camera and what was
+// expected: a camera's footage missing, a truncated frame, cameras of
+// different lengths (unless --truncate-to-shortest), a board never seen.
+TEST_F(FittingCli, BadCaptureInputIsOneLine) {
+  const fs::path copy = *dir_ / "bad_input";
+  fs::remove_all(copy);
+  fs::create_directories(copy / "frames");
+  for (const char* item : {"session.json", "calibration", "labels", "audio"}) {
+    fs::copy(*dir_ / item, copy / item, fs::copy_options::recursive);
+  }
+  for (const char* camera : {"cam0", "cam1", "cam2", "cam3"}) {
+    fs::create_directory_symlink(*dir_ / "frames" / camera, copy / "frames" / camera);
+  }
+  const std::string session = " --session " + copy.string();
+  const auto one_line = [](const RunResult& r) { return std::count(r.out.begin(), r.out.end(), '\n') <= 1; };
+  const RunResult calibrate = RunFacework("calibrate --quiet" + session);
+  ASSERT_EQ(calibrate.status, 0) << calibrate.out;
+
+  fs::remove(copy / "frames" / "cam2");
+  const RunResult missing = RunFacework("track --quiet" + session);
+  EXPECT_EQ(missing.status, 1);
+  EXPECT_TRUE(one_line(missing)) << missing.out;
+  EXPECT_NE(missing.out.find("frames/cam2/00000.jpg\" does not exist"), std::string::npos) << missing.out;
+
+  fs::create_directory(copy / "frames" / "cam2");
+  for (const fs::directory_entry& e : fs::directory_iterator(*dir_ / "frames" / "cam2")) {
+    fs::copy_file(e.path(), copy / "frames" / "cam2" / e.path().filename());
+  }
+  const std::string frame = ReadFile(copy / "frames" / "cam2" / "00007.jpg");
+  WriteFileAtomically(copy / "frames" / "cam2" / "00007.jpg", frame.substr(0, frame.size() / 3));
+  const RunResult truncated = RunFacework("track --quiet" + session);
+  EXPECT_EQ(truncated.status, 1);
+  EXPECT_TRUE(one_line(truncated)) << truncated.out;
+  EXPECT_NE(truncated.out.find("camera cam2: "), std::string::npos) << truncated.out;
+  EXPECT_NE(truncated.out.find("00007.jpg: truncated image"), std::string::npos) << truncated.out;
+  WriteFileAtomically(copy / "frames" / "cam2" / "00007.jpg", frame);
+
+  nlohmann::json json = nlohmann::json::parse(ReadFile(copy / "session.json"));
+  const int64_t count = json["cameras"][3]["images"]["count"];
+  json["cameras"][3]["images"]["count"] = count - 5;
+  WriteFileAtomically(copy / "session.json", json.dump(1));
+  const RunResult lengths = RunFacework("track --quiet" + session);
+  EXPECT_EQ(lengths.status, 1);
+  EXPECT_TRUE(one_line(lengths)) << lengths.out;
+  EXPECT_NE(lengths.out.find("cameras have different frame counts"), std::string::npos) << lengths.out;
+  EXPECT_NE(lengths.out.find(StrCat("cam3: ", count - 5)), std::string::npos) << lengths.out;
+  EXPECT_NE(lengths.out.find("--truncate-to-shortest"), std::string::npos) << lengths.out;
+  const RunResult shortest = RunFacework("track --quiet --truncate-to-shortest" + session);
+  EXPECT_EQ(shortest.status, 0) << shortest.out;
+
+  // Board footage of camera 1 replaced by a plain frame of the face.
+  for (const fs::directory_entry& e : fs::directory_iterator(copy / "calibration" / "cam1")) {
+    fs::copy_file(*dir_ / "frames" / "cam1" / "00000.jpg", e.path(), fs::copy_options::overwrite_existing);
+  }
+  const RunResult board = RunFacework("calibrate --quiet" + session);
+  EXPECT_EQ(board.status, 1);
+  EXPECT_TRUE(one_line(board)) << board.out;
+  EXPECT_NE(board.out.find("camera \"cam1\": the board was found"), std::string::npos) << board.out;
 }
 
 }  // namespace

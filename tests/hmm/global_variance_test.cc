@@ -1,12 +1,12 @@
 #include "hmm/global_variance.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <limits>
 #include <string>
 #include <utility>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "core/atomic_file.h"
 #include "hmm/mlpg.h"
