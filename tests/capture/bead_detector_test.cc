@@ -117,6 +117,34 @@ TEST(BeadDetector, FindsTheVisibleBeads) {
   }
 }
 
+// Exposure and white balance differ between cameras and sessions: the
+// colour model learnt from the camera's own frames keeps the detector's
+// recall and precision through a darker or brighter exposure (with
+// clipping) and a white balance a few hundred kelvin off either way.
+TEST(BeadDetector, RobustToExposureAndWhiteBalance) {
+  const Frame f = Render(15.0, 0.6, 8);
+  struct Look {
+    const char* name;
+    double b, g, r;  // gains per channel
+  };
+  for (const Look& look : {Look{"under-exposed", 0.6, 0.6, 0.6}, Look{"over-exposed", 1.3, 1.3, 1.3},
+                           Look{"warm", 0.8, 1.0, 1.2}, Look{"cool", 1.25, 1.0, 0.8}}) {
+    SCOPED_TRACE(look.name);
+    Frame shifted = f;
+    std::vector<cv::Mat> channels;
+    cv::split(f.image, channels);
+    const double gains[3] = {look.b, look.g, look.r};
+    for (int c = 0; c < 3; ++c) channels[c].convertTo(channels[c], CV_8U, gains[c]);
+    cv::merge(channels, shifted.image);
+    const BeadDetector detector = MakeDetector(shifted);
+    const Tally t = Score(shifted, detector.Detect(shifted.image));
+    EXPECT_GE(t.hits, t.truth * 95 / 100);
+    EXPECT_LE(t.wrong, 2);
+    ASSERT_FALSE(t.errors.empty());
+    EXPECT_LT(t.errors[t.errors.size() / 2], 0.3);
+  }
+}
+
 TEST(BeadDetector, RoiModeFindsWhatTheFullFrameFinds) {
   const Frame f = Render(10.0, 0.5, 4);
   const BeadDetector detector = MakeDetector(f);
