@@ -8,12 +8,14 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <random>
 #include <string>
 #include <vector>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/strings.h"
 
 namespace facework {
 namespace {
@@ -396,6 +398,105 @@ TEST(C3dIo, RoundTrip) {
     }
   }
   fs::remove_all(dir);
+}
+
+// The bytes of a written file against the C3D specification (C3D.org's
+// "The C3D File Format User Guide"), read here without our reader: the
+// header's words, the parameter section's header and its group and
+// parameter records, and the data section's size; what other tools rely on.
+TEST(C3dIo, WrittenFileFollowsTheSpecLayout) {
+  const MarkerSet set = MakeSyntheticSet(300, 40);
+  const fs::path path = TempDir() / "layout.c3d";
+  WriteC3d(set, path);
+  const std::string bytes = ReadFile(path);
+  ASSERT_GE(bytes.size(), 1024u);
+  const auto u8 = [&](size_t at) { return static_cast<uint8_t>(bytes.at(at)); };
+  const auto i8 = [&](size_t at) { return static_cast<int8_t>(bytes.at(at)); };
+  const auto i16 = [&](size_t at) {
+    int16_t v;
+    std::memcpy(&v, bytes.data() + at, 2);
+    return v;
+  };
+  const auto f32 = [&](size_t at) {
+    float v;
+    std::memcpy(&v, bytes.data() + at, 4);
+    return v;
+  };
+  // Header (block 1, 16-bit words, 1-based as the guide numbers them).
+  const int parameter_block = u8(0);
+  EXPECT_EQ(u8(1), 0x50);  // the key
+  EXPECT_EQ(i16(2), set.num_markers());
+  EXPECT_EQ(i16(4), 0);  // analog measurements
+  EXPECT_EQ(i16(6), set.first_frame);
+  EXPECT_EQ(i16(8), set.first_frame + set.num_frames() - 1);
+  const float scale = f32(12);
+  EXPECT_LT(scale, 0.0f);  // negative: floating-point data
+  const int data_block = i16(16);
+  EXPECT_NEAR(f32(20), 59.94f, 1e-4);
+  // Parameter section: its own header, then records.
+  const size_t start = 512 * static_cast<size_t>(parameter_block - 1);
+  EXPECT_EQ(u8(start + 1), 0x50);
+  const int parameter_blocks = u8(start + 2);
+  EXPECT_EQ(u8(start + 3), 84);  // processor type: Intel
+  EXPECT_EQ(data_block, parameter_block + parameter_blocks);
+  std::map<int, std::string> groups;
+  std::map<std::string, std::pair<int, std::vector<int>>> parameters;  // name -> (type, dims)
+  std::map<std::string, size_t> data_at;
+  size_t at = start + 4;
+  while (true) {
+    const int name_length = std::abs(i8(at));
+    const int id = i8(at + 1);
+    if (name_length == 0 || id == 0) break;
+    const std::string name = bytes.substr(at + 2, static_cast<size_t>(name_length));
+    const size_t next_at = at + 2 + static_cast<size_t>(name_length);
+    const int offset = i16(next_at);
+    if (id < 0) {
+      groups[-id] = name;
+    } else {
+      const int type = i8(next_at + 2);
+      const int dims = u8(next_at + 3);
+      std::vector<int> d;
+      for (int k = 0; k < dims; ++k) d.push_back(u8(next_at + 4 + static_cast<size_t>(k)));
+      const std::string key = StrCat(id, ":", name);
+      parameters[key] = {type, d};
+      data_at[key] = next_at + 4 + static_cast<size_t>(dims);
+    }
+    if (offset == 0) break;
+    at = next_at + static_cast<size_t>(offset);
+    ASSERT_LT(at, 512 * static_cast<size_t>(data_block - 1));
+  }
+  int point = -1;
+  for (const auto& [id, name] : groups) {
+    if (name == "POINT") point = id;
+  }
+  ASSERT_GT(point, 0) << "no POINT group";
+  const auto param = [&](const std::string& name) { return StrCat(point, ":", name); };
+  for (const char* name : {"USED", "SCALE", "RATE", "DATA_START", "FRAMES", "LABELS", "UNITS"}) {
+    EXPECT_EQ(parameters.count(param(name)), 1u) << name;
+  }
+  EXPECT_EQ(parameters[param("USED")].first, 2);  // int16
+  EXPECT_EQ(i16(data_at[param("USED")]), set.num_markers());
+  EXPECT_EQ(parameters[param("SCALE")].first, 4);  // float
+  EXPECT_EQ(f32(data_at[param("SCALE")]), scale);
+  EXPECT_EQ(i16(data_at[param("DATA_START")]), data_block);
+  EXPECT_EQ(i16(data_at[param("FRAMES")]), set.num_frames());
+  EXPECT_NEAR(f32(data_at[param("RATE")]), 59.94f, 1e-4);
+  const auto& [label_type, label_dims] = parameters[param("LABELS")];
+  EXPECT_EQ(label_type, -1);  // characters
+  ASSERT_EQ(label_dims.size(), 2u);
+  // 300 labels: 255 in LABELS (a dimension is one byte), the rest in LABELS2.
+  EXPECT_EQ(label_dims[1], 255);
+  ASSERT_EQ(parameters.count(param("LABELS2")), 1u);
+  EXPECT_EQ(parameters[param("LABELS2")].second.at(1), set.num_markers() - 255);
+  const std::string first_label =
+      bytes.substr(data_at[param("LABELS")], static_cast<size_t>(label_dims[0]));
+  EXPECT_EQ(first_label.substr(0, set.labels[0].size()), set.labels[0]);
+  EXPECT_EQ(first_label.find_first_not_of(' ', set.labels[0].size()), std::string::npos);  // space-padded
+  // Data: frames x points x (x, y, z, residual/cameras) floats, whole blocks.
+  const size_t data_bytes = static_cast<size_t>(set.num_frames()) * set.num_markers() * 4 * 4;
+  EXPECT_GE(bytes.size(), 512 * static_cast<size_t>(data_block - 1) + data_bytes);
+  EXPECT_LT(bytes.size(), 512 * static_cast<size_t>(data_block - 1) + data_bytes + 512);
+  fs::remove_all(path.parent_path());
 }
 
 TEST(C3dIo, RoundTripOfRealFile) {
