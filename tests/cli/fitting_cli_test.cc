@@ -158,6 +158,20 @@ TEST_F(FittingCli, RunGivesArticulationAndMeshes) {
   const RunResult raw = RunFacework("track --quiet --no-phase-correction --session " + dir_->string());
   ASSERT_EQ(raw.status, 0) << raw.out;
   EXPECT_EQ(phase_offsets(), 0u);
+
+  // fit --mesh: another generic mesh (CANDIDE-3's .wfm, when ../shared has
+  // it), or a malformed OBJ named with its line.
+  const fs::path candide = fs::path(FACEWORK_SHARED_DATA_DIR) / "face" / "candide3.wfm";
+  if (fs::is_regular_file(candide)) {
+    const RunResult wfm = RunFacework("fit --session " + dir_->string() + " --mesh " + candide.string());
+    EXPECT_EQ(wfm.status, 0) << wfm.out;
+    EXPECT_NE(wfm.out.find("fit: head pose"), std::string::npos) << wfm.out;
+  }
+  const fs::path bad = *dir_ / "bad_mesh.obj";
+  WriteFileAtomically(bad, "v 0 0 0\nv 1 0\n");
+  const RunResult bad_mesh = RunFacework("fit --session " + dir_->string() + " --mesh " + bad.string());
+  EXPECT_EQ(bad_mesh.status, 1);
+  EXPECT_NE(bad_mesh.out.find("bad_mesh.obj:2: expected 3 finite numbers"), std::string::npos) << bad_mesh.out;
 }
 
 
