@@ -97,9 +97,10 @@ double GvObjective(const FrameMatrix& statics, int d, const FrameMatrix& means, 
 // backtracking line search, where HTS takes five gradient steps with a
 // diagonal Hessian: the Hessian ω W'U^-1 W + (terms of v) is banded plus
 // rank two, solved exactly by banded L D L' and the Woodbury identity; where
-// v < E[v] its indefinite part is left out (a Gauss-Newton step, still an
-// ascent direction). Every step raises the objective, so the result is a
-// local maximum near the scaled start.
+// v is so far below E[v] that its band ω W'U^-1 W + α I (α = 2 (v - E[v]) /
+// (n Var[v])) is not positive definite, the α part is left out (a
+// Gauss-Newton step, still an ascent direction). Every step raises the
+// objective, so the result is a local maximum near the scaled start.
 //
 // Inputs as GenerateParameters() (means and variances T x D W, +infinity
 // masks an element). A dimension with fewer than two frames, or whose MLPG

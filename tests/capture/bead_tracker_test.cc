@@ -100,24 +100,36 @@ TEST(BeadTrackerTest, ReportsLikelySwapsAndLeavesHiddenBeadsAsGaps) {
     std::vector<std::pair<int, int>> hidden;
     if (f >= 15 && f < 19) hidden.push_back({1, 7});  // bead 7 hidden from camera 1
     const FrameLabels labels = tracker.Track(f, Detect(cameras, now, specs, &rng, hidden));
-    if (f == 0) ASSERT_TRUE(labels.labelled);
+    if (f == 0) {
+      ASSERT_TRUE(labels.labelled);
+    }
     for (int c = 0; c < static_cast<int>(cameras.size()); ++c) {
       for (int b = 0; b < static_cast<int>(specs.size()); ++b) {
         const int d = labels.labels[c][b];
         // Every other bead is labelled in every view it is seen in.
-        if (b != 0 && b != 4 && !(b == 7 && c == 1 && f >= 15 && f < 19)) EXPECT_GE(d, 0) << f << " " << c << " " << b;
+        if (b != 0 && b != 4 && !(b == 7 && c == 1 && f >= 15 && f < 19)) {
+          EXPECT_GE(d, 0) << f << " " << c << " " << b;
+        }
         if (d < 0) continue;
         ++labelled;
         wrong += TrueBead(c, d, hidden) != b;
       }
-      if (f >= 15 && f < 19 && c == 1) EXPECT_EQ(labels.labels[1][7], -1) << "frame " << f;
+      if (f >= 15 && f < 19 && c == 1) {
+        EXPECT_EQ(labels.labels[1][7], -1) << "frame " << f;
+      }
     }
-    if (f >= 19) EXPECT_GE(labels.labels[1][7], 0) << "frame " << f;
+    if (f >= 19) {
+      EXPECT_GE(labels.labels[1][7], 0) << "frame " << f;
+    }
     // Beads 0 and 4 predicted closer than min_separation_px look like one
     // blob: gaps, not guesses; apart again, they are labelled again.
     for (int c = 0; c < static_cast<int>(cameras.size()); ++c) {
-      if (f >= 12 && f < 20) EXPECT_TRUE(labels.labels[c][0] < 0 && labels.labels[c][4] < 0) << f << " " << c;
-      if (f >= 25) EXPECT_TRUE(labels.labels[c][0] >= 0 && labels.labels[c][4] >= 0) << f << " " << c;
+      if (f >= 12 && f < 20) {
+        EXPECT_TRUE(labels.labels[c][0] < 0 && labels.labels[c][4] < 0) << f << " " << c;
+      }
+      if (f >= 25) {
+        EXPECT_TRUE(labels.labels[c][0] >= 0 && labels.labels[c][4] >= 0) << f << " " << c;
+      }
     }
     if (f >= 15 && f < 19) {
       ASSERT_TRUE(labels.points[7].has_value()) << "frame " << f;  // the other cameras still see it
