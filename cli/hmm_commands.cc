@@ -401,7 +401,8 @@ void RunAlign(const HmmFlags& f) {
                        " utterances aligned without constraints -> ", f.out, "/<id>.TextGrid (tiers phones, states)"));
 }
 
-// Plain MLPG, or with --gv generation with the models' global variance.
+// Parameter generation as asked: MLPG or, with --gv, generation with the
+// models' global variance; the edge convention of --mlpg-edges.
 SynthesisOptions GenerationOptions(const HmmFlags& f, const LoadedModels& m) {
   SynthesisOptions options;
   if (f.mlpg_edges != "replicate" && f.mlpg_edges != "hts") {
