@@ -89,6 +89,16 @@ TEST_F(HmmCli, BinaryModelsMatchText) {
   ASSERT_EQ(RunFacework("train " + corpus + " --ci --models " + binary.string()).status, 0);
   EXPECT_FALSE(fs::exists(binary / "models.fwhmm"));
   EXPECT_TRUE(fs::exists(binary / "cmp.mmf"));
+  // Tied triphones with their duration tree: the binary set restores the
+  // tree's leaves as the duration MMF does, and evaluates the same.
+  const fs::path cd_text = *dir_ / "models_cd_text", cd_binary = *dir_ / "models_cd_binary";
+  ASSERT_EQ(RunFacework("train " + corpus + " --models " + cd_text.string()).status, 0);
+  ASSERT_EQ(RunFacework("train " + corpus + " --binary --models " + cd_binary.string()).status, 0);
+  EXPECT_TRUE(fs::exists(cd_binary / "dur.inf"));
+  const RunResult ct = RunFacework("evaluate " + corpus + " --no-phasing --models " + cd_text.string());
+  const RunResult cb = RunFacework("evaluate " + corpus + " --no-phasing --models " + cd_binary.string());
+  ASSERT_EQ(ct.status, 0) << ct.out;
+  EXPECT_EQ(ct.out, cb.out);
 }
 
 // --bead-model: the error also on the beads of an articulatory model, which
