@@ -14,6 +14,7 @@
 #include "capture/session_tracking.h"
 #include "capture/trc_io.h"
 #include "cli/command.h"
+#include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/quantile.h"
 #include "core/strings.h"
@@ -191,7 +192,68 @@ void RunExport(const CommonOptions& options, const ExportFlags& flags) {
     WriteMarkers(set, path);
     if (filled > 0) note = StrCat("; ", filled, " gap-filled samples marked as such");
   }
-  Say(options, StrCat("export: ", set.num_markers(), " beads x ", set.num_frames(), " frames -> ", path.string(), note));
+  Say(options,
+      StrCat("export: ", set.num_markers(), " beads x ", set.num_frames(), " frames -> ", path.string(), note));
+}
+
+// 3-D markers from another system (C3D, TRC or marker CSV) as the session's
+// triangulated beads, for the steps after triangulation: each session bead
+// takes the file's marker whose label is its id, or else its name.
+void RunImport(const CommonOptions& options, const std::string& file) {
+  const Session session = LoadSession(options.session);
+  const fs::path out = OutputDir(options, session);
+  const MarkerSet in = ReadMarkers(file);
+  MarkerSet set = MakeMarkerSet([&] {
+    std::vector<std::string> ids;
+    for (const BeadSpec& b : session.beads) ids.push_back(b.id);
+    return ids;
+  }(), in.positions.time_base(), in.num_frames());
+  set.first_frame = in.first_frame;
+  std::vector<bool> used(static_cast<size_t>(in.num_markers()), false);
+  int matched = 0;
+  for (size_t b = 0; b < session.beads.size(); ++b) {
+    set.descriptions[b] = session.beads[b].name;
+    int m = in.FindMarker(session.beads[b].id);
+    if (m < 0) m = in.FindMarker(session.beads[b].name);
+    if (m < 0) continue;
+    ++matched;
+    used[static_cast<size_t>(m)] = true;
+    for (int64_t f = 0; f < in.num_frames(); ++f) {
+      if (!in.IsValid(f, m)) continue;
+      if (in.IsFilled(f, m)) {
+        set.SetFilled(f, static_cast<int>(b), in.Position(f, m));
+      } else {
+        set.SetMeasured(f, static_cast<int>(b), in.Position(f, m), in.residual_m(f, m), in.camera_mask(f, m),
+                        in.reprojection_px(f, m));
+      }
+    }
+  }
+  std::vector<std::string> unknown;
+  for (int m = 0; m < in.num_markers(); ++m) {
+    if (!used[static_cast<size_t>(m)]) unknown.push_back(Quote(in.labels[static_cast<size_t>(m)]));
+  }
+  if (matched == 0) {
+    throw Error(StrCat(file, ": none of its ", in.num_markers(), " labels is a bead id or name of ",
+                       (session.directory / "session.json").string(), " (its first: ",
+                       in.num_markers() > 0 ? in.labels[0] : std::string("none"), "; expected e.g. ",
+                       session.beads.empty() ? std::string("?") : session.beads[0].id, ")"));
+  }
+  CreateFolders(out);
+  WriteMarkerSetBinary(set, out / "beads_3d");
+  std::string note;
+  if (!unknown.empty()) {
+    note = StrCat("; ", unknown.size(), " marker(s) not in the session left out: ",
+                  Join(std::vector<std::string>(unknown.begin(), unknown.begin() + std::min<size_t>(unknown.size(), 5)),
+                       ", "),
+                  unknown.size() > 5 ? ", ..." : "");
+  }
+  const double rate = in.positions.time_base().rate_hz();
+  if (!session.cameras.empty() && std::abs(rate - session.cameras[0].fps) > 1e-6 * rate) {
+    note += StrCat("; warning: the file is at ", Fixed(rate, 3), " Hz, the session's cameras at ",
+                   Fixed(session.cameras[0].fps, 3), " Hz");
+  }
+  Say(options, StrCat("import: ", matched, " of ", session.beads.size(), " beads x ", in.num_frames(), " frames from ",
+                      file, note, " -> ", (out / "beads_3d.ftraj").string()));
 }
 
 CLI::App* ExportCommand(CLI::App* app) {
@@ -242,6 +304,18 @@ void AddCaptureCommands(CLI::App* app) {
         ->capture_default_str()
         ->check(CLI::Range(1, 1000000));
     fill->callback([options, flags]() { RunFill(*options, *flags); });
+  }
+  {
+    auto options = std::make_shared<CommonOptions>();
+    auto file = std::make_shared<std::string>();
+    CLI::App* importer = app->add_subcommand(
+        "import",
+        "3-D markers from another system (C3D, TRC or CSV) as the session's triangulated beads "
+        "(derived/beads_3d.ftraj), labelled by bead id or name, for fill, fit and pca (analyze also needs the "
+        "2-D tracks)");
+    AddCommonOptions(importer, options.get(), true);
+    importer->add_option("FILE", *file, "Marker file: .c3d, .trc or .csv")->required();
+    importer->callback([options, file]() { RunImport(*options, *file); });
   }
   {
     auto options = std::make_shared<CommonOptions>();

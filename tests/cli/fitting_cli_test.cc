@@ -118,6 +118,34 @@ TEST_F(FittingCli, RunGivesArticulationAndMeshes) {
   ASSERT_EQ(csv.status, 0) << csv.out;
   const MarkerSet from_csv = ReadMarkers(derived / "beads.csv");
   EXPECT_EQ(from_csv.positions.flag_matrix(), filled_set.positions.flag_matrix());
+  // import: the exported C3D read back as the session's beads, filled
+  // samples still marked; a file of other labels is refused by name.
+  const RunResult c3d = RunFacework("export --format c3d --session " + dir_->string());
+  ASSERT_EQ(c3d.status, 0) << c3d.out;
+  const fs::path imported = *dir_ / "imported";
+  const RunResult import = RunFacework("import --session " + dir_->string() + " --out " + imported.string() + " " +
+                                       (derived / "beads.c3d").string());
+  ASSERT_EQ(import.status, 0) << import.out;
+  EXPECT_NE(import.out.find(StrCat("import: ", filled_set.num_markers(), " of ", filled_set.num_markers(), " beads")),
+            std::string::npos)
+      << import.out;
+  const MarkerSet back = ReadMarkerSetBinary(imported / "beads_3d");
+  EXPECT_EQ(back.labels, filled_set.labels);
+  EXPECT_EQ(back.positions.flag_matrix(), filled_set.positions.flag_matrix());
+  for (int64_t f = 0; f < back.num_frames(); f += 17) {
+    for (int m = 0; m < back.num_markers(); ++m) {
+      if (back.IsValid(f, m)) {
+        EXPECT_LT((back.Position(f, m) - filled_set.Position(f, m)).norm(), 1e-6);
+      }
+    }
+  }
+  const fs::path foreign = *dir_ / "foreign.trc";
+  WriteMarkers(MakeMarkerSet({"LASI", "RASI"}, TimeBase(100.0), 3), foreign);
+  const RunResult refused = RunFacework("import --session " + dir_->string() + " --out " + imported.string() + " " +
+                                        foreign.string());
+  EXPECT_EQ(refused.status, 1);
+  EXPECT_NE(refused.out.find("foreign.trc: none of its 2 labels is a bead id or name"), std::string::npos)
+      << refused.out;
   const RunResult wrong = RunFacework("export --format csv --trc-filled --session " + dir_->string());
   EXPECT_EQ(wrong.status, 1);
   EXPECT_NE(wrong.out.find("--trc-filled applies to --format trc only"), std::string::npos) << wrong.out;
