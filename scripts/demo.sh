@@ -11,6 +11,9 @@ echo "== facework demo: outputs in $OUT"
 "$FACEWORK" synth session "$OUT/session"
 "$FACEWORK" synth corpus "$OUT/corpus"
 "$FACEWORK" run --session "$OUT/session"
+# Markers from another system enter at the 3-D beads: the exported C3D,
+# imported back into a folder of its own.
+"$FACEWORK" import --session "$OUT/session" --out "$OUT/session/derived_imported" "$OUT/session/derived/beads.c3d"
 # The HMM stage on the corpus: the phasing loop, then synthesis evaluated,
 # with plain MLPG and with global variance.
 "$FACEWORK" phase "$OUT/corpus" --models "$OUT/corpus/models"
