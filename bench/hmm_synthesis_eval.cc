@@ -35,6 +35,7 @@
 #include "hmm/global_variance.h"
 #include "hmm/hmm_training.h"
 #include "hmm/mlpg.h"
+#include "hmm/mlpg_band.h"
 #include "hmm/synthesis.h"
 #include "hmm/training_data.h"
 
@@ -145,57 +146,13 @@ void PrintRmseRow(const char* name, const Errors& e, const std::vector<std::stri
   std::printf(")\n");
 }
 
-// The HMM part of one static dimension's objective, from the per-frame
-// pdfs through ForEachWindowTap (the W of MLPG): r = W'U^-1 μ, the diagonal
-// of R = W'U^-1 W, and R c. Used by the HTS-style baseline below only.
-struct HmmTerms {
-  std::vector<double> r, diagonal;
-};
-
-HmmTerms HmmTermsOf(const FrameMatrix& means, const FrameMatrix& variances, const DeltaWindows& windows, int d) {
-  const int64_t T = means.rows(), dims = means.cols() / windows.num_windows();
-  HmmTerms h{std::vector<double>(static_cast<size_t>(T), 0.0), std::vector<double>(static_cast<size_t>(T), 0.0)};
-  for (int w = 0; w < windows.num_windows(); ++w) {
-    for (int64_t t = 0; t < T; ++t) {
-      const double variance = variances(t, w * dims + d);
-      if (std::isinf(variance)) continue;
-      const double precision = 1.0 / variance, mean = means(t, w * dims + d);
-      // The row's taps, summed per frame (clamped taps may repeat a frame).
-      std::map<int64_t, double> taps;
-      ForEachWindowTap(windows, w, t, T, [&](int64_t frame, double a) { taps[frame] += a; });
-      for (const auto& [frame, a] : taps) {
-        h.r[static_cast<size_t>(frame)] += precision * mean * a;
-        h.diagonal[static_cast<size_t>(frame)] += precision * a * a;
-      }
-    }
-  }
-  return h;
-}
-
-// R c for dimension d (R = W'U^-1 W applied as W' (U^-1 (W c))).
-std::vector<double> RTimes(const FrameMatrix& variances, const DeltaWindows& windows, int d,
-                           const std::vector<double>& c) {
-  const int64_t T = variances.rows(), dims = variances.cols() / windows.num_windows();
-  std::vector<double> out(c.size(), 0.0);
-  for (int w = 0; w < windows.num_windows(); ++w) {
-    for (int64_t t = 0; t < T; ++t) {
-      const double variance = variances(t, w * dims + d);
-      if (std::isinf(variance)) continue;
-      double o = 0.0;
-      ForEachWindowTap(windows, w, t, T, [&](int64_t frame, double a) { o += a * c[static_cast<size_t>(frame)]; });
-      ForEachWindowTap(windows, w, t, T,
-                       [&](int64_t frame, double a) { out[static_cast<size_t>(frame)] += a * o / variance; });
-    }
-  }
-  return out;
-}
-
 // The baseline: HTS_engine's generation with GV (HTS_PStream_gv_parmgen):
 // the MLPG trajectory scaled about its mean to the GV's mean variance, then
 // `steps` diagonal-Newton steps c_t -= s g_t / h_t (g the objective's
 // gradient, h its Hessian's diagonal) with HTS's step schedule (s = 0.1,
 // halved when the objective falls, times 1.2 when it rises), the objective
-// weighted as ours (ω = 1 / (W T)). steps = 0: the scaling alone.
+// weighted as ours (ω = 1 / (W T)), its HMM part from the normal equations
+// R = W'U^-1 W, r = W'U^-1 μ that MLPG builds. steps = 0: the scaling alone.
 FrameMatrix HtsStyleGv(const FrameMatrix& mlpg, const FrameMatrix& means, const FrameMatrix& variances,
                        const DeltaWindows& windows, const GlobalVariance& gv, int steps) {
   FrameMatrix out = mlpg;
@@ -214,22 +171,29 @@ FrameMatrix HtsStyleGv(const FrameMatrix& mlpg, const FrameMatrix& means, const 
     if (v <= 0 || T < 2) continue;
     const double ratio = std::sqrt(gv.mean(d) / v);
     for (double& x : c) x = ratio * (x - m) + m;
-    const HmmTerms terms = HmmTermsOf(means, variances, windows, d);
+    if (steps == 0) {
+      for (int64_t t = 0; t < T; ++t) out(t, d) = c[static_cast<size_t>(t)];
+      continue;
+    }
+    mlpg_internal::NormalEquations terms;
+    mlpg_internal::Accumulate(means, variances, windows, MlpgOptions(), mlpg.cols(), d, &terms);
+    const size_t stride = static_cast<size_t>(2 * windows.max_half_width() + 1);
+    std::vector<double> rc;
     const double precision = 1.0 / gv.variance(d), mu = gv.mean(d);
     double step = 0.1, previous = 0.0;
     for (int i = 0; i < steps; ++i) {
       mean_variance(&m, &v);
-      const std::vector<double> rc = RTimes(variances, windows, d, c);
+      mlpg_internal::MultiplyBand(terms.band, 2 * windows.max_half_width(), c, &rc);
       double objective = -0.5 * precision * (v - mu) * (v - mu);
-      for (size_t t = 0; t < c.size(); ++t) objective += omega * c[t] * (terms.r[t] - 0.5 * rc[t]);
+      for (size_t t = 0; t < c.size(); ++t) objective += omega * c[t] * (terms.rhs[t] - 0.5 * rc[t]);
       if (i > 0) step *= objective < previous ? 0.5 : 1.2;
       previous = objective;
       std::vector<double> move(c.size());
       for (size_t t = 0; t < c.size(); ++t) {
         const double e = c[t] - m;
-        const double g = omega * (terms.r[t] - rc[t]) - precision * (v - mu) * 2.0 * e / n;
+        const double g = omega * (terms.rhs[t] - rc[t]) - precision * (v - mu) * 2.0 * e / n;
         const double h =
-            -omega * terms.diagonal[t] - precision * 2.0 / (n * n) * ((n - 1) * (v - mu) + 2.0 * e * e);
+            -omega * terms.band[t * stride] - precision * 2.0 / (n * n) * ((n - 1) * (v - mu) + 2.0 * e * e);
         move[t] = -step * g / h;
       }
       for (size_t t = 0; t < c.size(); ++t) c[t] += move[t];
