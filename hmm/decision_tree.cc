@@ -197,31 +197,17 @@ std::string ListUnknown(const std::vector<std::pair<std::string, std::vector<std
                 " triphone(s): ", Join(names, ", "));
 }
 
-}  // namespace
-
-int DecisionTree::NumLeaves() const {
-  int n = 0;
-  for (const DecisionTreeNode& node : nodes) n += node.is_leaf() ? 1 : 0;
-  return n;
-}
-
-std::set<std::string> StateTyingTrees::Phones() const { return QuestionPhones(questions); }
-
-std::vector<std::string> StateTyingTrees::LeafNames(const std::string& triphone) const {
+// The context of a triphone name whose phones the trees know; errors start
+// with `what`.
+TriphoneContext KnownContext(const StateTyingTrees& trees, const std::string& triphone, const char* what) {
   TriphoneContext context;
   if (!ParseTriphone(triphone, &context)) {
-    throw Error(StrCat("state tying trees: ", Quote(triphone), " is not a triphone name \"l-c+r\""));
+    throw Error(StrCat(what, ": ", Quote(triphone), " is not a triphone name \"l-c+r\""));
   }
-  const std::vector<std::string> unknown = UnknownPhones(triphone, Phones());
-  if (!unknown.empty()) {
-    throw Error(StrCat("state tying trees: ", ListUnknown({{triphone, unknown}})));
-  }
-  std::vector<std::string> leaves;
-  for (const DecisionTree& tree : trees) leaves.push_back(FindLeaf(tree, questions, context));
-  return leaves;
+  const std::vector<std::string> unknown = UnknownPhones(triphone, trees.Phones());
+  if (!unknown.empty()) throw Error(StrCat(what, ": ", ListUnknown({{triphone, unknown}})));
+  return context;
 }
-
-namespace {
 
 // The structure checks of StateTyingTrees::Check() for one tree; its leaf
 // names join *leaves (which must not have them yet).
@@ -255,6 +241,21 @@ void CheckTree(const DecisionTree& tree, const std::string& where, size_t num_qu
 }
 
 }  // namespace
+
+int DecisionTree::NumLeaves() const {
+  int n = 0;
+  for (const DecisionTreeNode& node : nodes) n += node.is_leaf() ? 1 : 0;
+  return n;
+}
+
+std::set<std::string> StateTyingTrees::Phones() const { return QuestionPhones(questions); }
+
+std::vector<std::string> StateTyingTrees::LeafNames(const std::string& triphone) const {
+  const TriphoneContext context = KnownContext(*this, triphone, "state tying trees");
+  std::vector<std::string> leaves;
+  for (const DecisionTree& tree : trees) leaves.push_back(FindLeaf(tree, questions, context));
+  return leaves;
+}
 
 void StateTyingTrees::Check() const {
   if (trees.empty()) throw Error("state tying trees: no tree");
@@ -293,13 +294,7 @@ void StateTyingTrees::Check() const {
 
 std::string StateTyingTrees::DurationLeafName(const std::string& triphone) const {
   FACEWORK_CHECK(has_duration_tree());
-  TriphoneContext context;
-  if (!ParseTriphone(triphone, &context)) {
-    throw Error(StrCat("duration tree: ", Quote(triphone), " is not a triphone name \"l-c+r\""));
-  }
-  const std::vector<std::string> unknown = UnknownPhones(triphone, Phones());
-  if (!unknown.empty()) throw Error(StrCat("duration tree: ", ListUnknown({{triphone, unknown}})));
-  return FindLeaf(duration_tree, questions, context);
+  return FindLeaf(duration_tree, questions, KnownContext(*this, triphone, "duration tree"));
 }
 
 void StateTyingTrees::RestoreDurationLeaves(const HmmModelSet& set) {
@@ -510,13 +505,15 @@ void TieTriphoneDurations(const HmmStatistics& stats, const DurationTyingOptions
   const int num_states = trees->num_states();
   // One context per triphone with duration statistics: its occurrences as
   // the occupancy, its state durations as a vector of N.
-  std::vector<TriphoneContext> contexts(set->models.size());
+  std::vector<std::pair<size_t, TriphoneContext>> triphones;  // model index, context
   std::vector<StateAccumulator> accumulators;
   accumulators.reserve(set->models.size());
   std::vector<Item> items;
   for (size_t m = 0; m < set->models.size(); ++m) {
     const HmmModelSet::Model& model = set->models[m];
-    if (!ParseTriphone(model.name, &contexts[m])) continue;
+    TriphoneContext context;
+    if (!ParseTriphone(model.name, &context)) continue;
+    triphones.emplace_back(m, context);
     if (model.num_states() != num_states) {
       throw Error(StrCat("duration tying: triphone ", Quote(model.name), " has ", model.num_states(),
                          " states, the trees ", num_states));
@@ -531,7 +528,7 @@ void TieTriphoneDurations(const HmmStatistics& stats, const DurationTyingOptions
     a.sum = it->second.sum;
     a.sum_squares = it->second.sum_squares;
     accumulators.push_back(std::move(a));
-    items.push_back(Item{contexts[m], &accumulators.back()});
+    items.push_back(Item{context, &accumulators.back()});
   }
   if (items.empty()) throw Error("duration tying: no triphone has duration statistics");
   const Eigen::VectorXd floor = Eigen::VectorXd::Constant(num_states, options.variance_floor);
@@ -550,10 +547,8 @@ void TieTriphoneDurations(const HmmStatistics& stats, const DurationTyingOptions
   result.duration_tree = std::move(grown.tree);
   result.duration_leaves = std::move(leaves);
   result.Check();
-  for (size_t m = 0; m < set->models.size(); ++m) {
-    if (!ParseTriphone(set->models[m].name, &contexts[m])) continue;
-    set->models[m].durations =
-        result.duration_leaves.at(FindLeaf(result.duration_tree, result.questions, contexts[m]));
+  for (const auto& [m, context] : triphones) {
+    set->models[m].durations = result.duration_leaves.at(FindLeaf(result.duration_tree, result.questions, context));
   }
   *trees = std::move(result);
   if (summary != nullptr) {
