@@ -130,9 +130,7 @@ Rigid3d AlignPoints(const MarkerSet& set, const Trajectory& world) {
 // views (undistorted with cv::undistortPoints), as a peer baseline.
 MarkerSet TriangulateWithOpenCv(const Session& session, const std::vector<Camera>& cameras,
                                 const std::vector<Trajectory>& tracks) {
-  std::vector<std::string> labels;
-  for (const BeadSpec& b : session.beads) labels.push_back(b.id);
-  MarkerSet set = MakeMarkerSet(labels, tracks[0].time_base(), tracks[0].num_frames());
+  MarkerSet set = MakeMarkerSet(session.BeadIds(), tracks[0].time_base(), tracks[0].num_frames());
   std::vector<cv::Matx34d> projection;
   for (const Camera& camera : cameras) {
     const Rigid3d cfw = camera.CameraFromWorld();

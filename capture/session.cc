@@ -288,6 +288,12 @@ int Session::PaletteIndex(const std::string& name) const {
   return -1;
 }
 
+std::vector<std::string> Session::BeadIds() const {
+  std::vector<std::string> ids;
+  for (const BeadSpec& b : beads) ids.push_back(b.id);
+  return ids;
+}
+
 int Session::BeadIndex(const std::string& id) const {
   for (size_t i = 0; i < beads.size(); ++i) {
     if (beads[i].id == id) return static_cast<int>(i);

@@ -108,6 +108,7 @@ struct Session {
   std::filesystem::path DerivedDir() const { return Resolve(derived); }
   const SessionCamera* FindCamera(const std::string& id) const;
   int BeadIndex(const std::string& id) const;        // -1 if absent
+  std::vector<std::string> BeadIds() const;          // in bead order
   int PaletteIndex(const std::string& name) const;   // -1 if absent
 };
 

@@ -133,8 +133,7 @@ SessionTracks TrackSession(const Session& session, const Calibration& calibratio
   }
 
   SessionTracks out;
-  std::vector<std::string> ids;
-  for (const BeadSpec& b : session.beads) ids.push_back(b.id);
+  const std::vector<std::string> ids = session.BeadIds();
   for (const SessionCamera& c : session.cameras) {
     out.camera_ids.push_back(c.id);
     out.tracks.emplace_back(TimeBase(c.fps, c.time_offset_s), TrackChannelNames(ids), num_frames);
@@ -291,9 +290,7 @@ MarkerSet TriangulateTracks(const Session& session, const Calibration& calibrati
   FACEWORK_CHECK_EQ(tracks.size(), cameras.size());
   int64_t num_frames = tracks[0].num_frames();
   for (const Trajectory& t : tracks) num_frames = std::min(num_frames, t.num_frames());
-  std::vector<std::string> labels;
-  for (const BeadSpec& b : session.beads) labels.push_back(b.id);
-  MarkerSet set = MakeMarkerSet(labels, tracks[0].time_base(), num_frames);
+  MarkerSet set = MakeMarkerSet(session.BeadIds(), tracks[0].time_base(), num_frames);
   for (size_t b = 0; b < session.beads.size(); ++b) set.descriptions[b] = session.beads[b].name;
   // Channel indices per camera and bead; the confidence's is -1 when the
   // tracks have none (every view then counts as confident).

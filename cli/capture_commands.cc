@@ -203,11 +203,7 @@ void RunImport(const CommonOptions& options, const std::string& file) {
   const Session session = LoadSession(options.session);
   const fs::path out = OutputDir(options, session);
   const MarkerSet in = ReadMarkers(file);
-  MarkerSet set = MakeMarkerSet([&] {
-    std::vector<std::string> ids;
-    for (const BeadSpec& b : session.beads) ids.push_back(b.id);
-    return ids;
-  }(), in.positions.time_base(), in.num_frames());
+  MarkerSet set = MakeMarkerSet(session.BeadIds(), in.positions.time_base(), in.num_frames());
   set.first_frame = in.first_frame;
   std::vector<bool> used(static_cast<size_t>(in.num_markers()), false);
   int matched = 0;

@@ -230,9 +230,9 @@ std::vector<ModelFrame> TrackModelOverFrames(const ArticulatoryModel& model, con
   std::vector<const ModelStart*> run_starts;
   for (const ModelStart& s : starts) {
     if (s.frame < 0 || s.frame >= num_frames) continue;
-    if (!run_starts.empty() && run_starts.back()->frame >= s.frame) {
+    if (!run_starts.empty()) {
+      FACEWORK_CHECK_MSG(run_starts.back()->frame <= s.frame, "model tracking starts must come in frame order");
       if (run_starts.back()->frame == s.frame) continue;  // the first of a frame's starts counts
-      FACEWORK_CHECK_MSG(false, "model tracking starts must come in frame order");
     }
     run_starts.push_back(&s);
   }
