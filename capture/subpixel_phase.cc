@@ -94,7 +94,9 @@ void SubpixelPhaseHistogram::Merge(const SubpixelPhaseHistogram& other) {
 }
 
 SubpixelPhaseCorrection SubpixelPhaseHistogram::Equalise() const {
-  if (!options_.enabled || count_ == 0 || count_ < options_.min_samples) return {};
+  if (!options_.enabled || count_ == 0 || count_ < options_.min_samples) {
+    return SubpixelPhaseCorrection(options_.period_px, {});  // the identity, of this period
+  }
   const int bins = options_.bins;
   const double period = options_.period_px;
   std::array<std::vector<double>, 2> offsets;
@@ -123,6 +125,7 @@ SubpixelPhaseEstimate EstimateSubpixelPhase(const SubpixelPhaseHistogram& half_a
   const SubpixelPhaseOptions& options = half_a.options();
   FACEWORK_CHECK(options.bins == half_b.options().bins && options.period_px == half_b.options().period_px);
   SubpixelPhaseEstimate estimate;
+  estimate.correction = SubpixelPhaseCorrection(options.period_px, {});  // the identity, of this period
   SubpixelPhaseHistogram both = half_a;
   both.Merge(half_b);
   estimate.samples = both.count();
