@@ -15,9 +15,55 @@ namespace {
 
 constexpr char kMagic[8] = {'F', 'W', 'D', 'E', 'T', 1, 0, 0};
 
+constexpr size_t kHeaderBytes = sizeof(kMagic) + 4;
+constexpr size_t kRecordBytes = 2 * 8 + 4 + 3 * 4;  // one detection
+
 template <typename T>
-void Put(std::ofstream& out, T value) {
+void Put(std::ostream& out, T value) {
   out.write(reinterpret_cast<const char*>(&value), sizeof(T));
+}
+
+template <typename T>
+T Get(const char* bytes) {
+  T value;
+  std::memcpy(&value, bytes, sizeof(T));
+  return value;
+}
+
+// Rewrites the centres of a .fdet file's records in place, frame by frame.
+void CorrectCentresInPlace(const fs::path& temp, const fs::path& target,
+                           const std::function<Eigen::Vector2d(const BeadDetection&)>& correct_centre) {
+  std::fstream io(temp, std::ios::binary | std::ios::in | std::ios::out);
+  if (!io) throw Error(StrCat(target.string(), ": cannot reopen its temporary file to correct the centres"));
+  std::vector<char> block;
+  std::streamoff at = static_cast<std::streamoff>(kHeaderBytes);
+  char head[12];
+  while (io.seekg(at) && io.read(head, sizeof(head))) {
+    const uint32_t count = Get<uint32_t>(head + 8);
+    block.resize(count * kRecordBytes);
+    const std::streamoff records = at + static_cast<std::streamoff>(sizeof(head));
+    if (!io.read(block.data(), static_cast<std::streamsize>(block.size()))) break;
+    for (uint32_t i = 0; i < count; ++i) {
+      char* r = block.data() + i * kRecordBytes;
+      BeadDetection d;
+      d.centre_px = Eigen::Vector2d(Get<double>(r), Get<double>(r + 8));
+      d.colour = Get<int32_t>(r + 16);
+      d.area_px = Get<float>(r + 20);
+      d.roundness = Get<float>(r + 24);
+      d.confidence = Get<float>(r + 28);
+      const Eigen::Vector2d p = correct_centre(d);
+      std::memcpy(r, &p.x(), 8);
+      std::memcpy(r + 8, &p.y(), 8);
+    }
+    io.seekp(records);
+    io.write(block.data(), static_cast<std::streamsize>(block.size()));
+    at = records + static_cast<std::streamoff>(block.size());
+  }
+  io.clear();
+  io.seekg(0, std::ios::end);
+  if (io.tellg() != at || !io) {
+    throw Error(StrCat(target.string(), ": its temporary file ends inside a frame while correcting the centres"));
+  }
 }
 
 }  // namespace
@@ -55,10 +101,11 @@ void DetectionWriter::Add(int64_t frame, const std::vector<BeadDetection>& detec
   }
 }
 
-void DetectionWriter::Close() {
+void DetectionWriter::Close(const std::function<Eigen::Vector2d(const BeadDetection&)>& correct_centre) {
   FACEWORK_CHECK(file_ != nullptr);
   out_.close();
   if (!out_) throw Error(StrCat(file_->target().string(), ": cannot write"));
+  if (correct_centre) CorrectCentresInPlace(file_->temp_path(), file_->target(), correct_centre);
   file_->Commit(false);
   file_.reset();
 }
@@ -81,7 +128,6 @@ CameraDetections ParseDetections(const std::string& bytes, const fs::path& path)
                          out.frames.empty() ? -1 : out.frames.back(), "; expected increasing frame indices"));
     }
     const uint32_t count = in.Read<uint32_t>("a detection count");
-    constexpr size_t kRecordBytes = 2 * 8 + 4 + 3 * 4;
     if (static_cast<uint64_t>(count) * kRecordBytes > bytes.size() - in.pos()) {
       throw Error(StrCat(path.string(), ": byte ", record, ": frame ", frame, " claims ", count,
                          " detections; the file ends before them"));

@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -38,7 +39,10 @@ class DetectionWriter {
   DetectionWriter(const std::filesystem::path& path, int num_colours);
   // Frames must come in increasing order; colours must be in [0, num_colours).
   void Add(int64_t frame, const std::vector<BeadDetection>& detections);
-  void Close();
+  // When given, `correct_centre` rewrites every detection's centre first (in
+  // place, one frame at a time: a correction known only once every frame is
+  // seen, such as the sub-pixel phase correction, needs no copy in memory).
+  void Close(const std::function<Eigen::Vector2d(const BeadDetection&)>& correct_centre = {});
 
  private:
   std::unique_ptr<AtomicFile> file_;

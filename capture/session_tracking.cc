@@ -148,9 +148,8 @@ SessionTracks TrackSession(const Session& session, const Calibration& calibratio
   const std::vector<SubpixelPhaseHistogram> camera_phases(2 * num_colours,
                                                           SubpixelPhaseHistogram(options.subpixel_phase));
   std::vector<std::vector<SubpixelPhaseHistogram>> phases(num_cameras, camera_phases);
-  std::vector<std::vector<std::vector<BeadDetection>>> kept;  // per frame, for on_detections
   const auto record = [&](int64_t f, const std::vector<std::vector<BeadDetection>>& found) {
-    if (on_detections) kept.push_back(found);
+    if (on_detections) on_detections(f, found);
     const FrameLabels labels = tracker.Track(f, found);
     if (labels.labelled && out.first_labelled_frame < 0) out.first_labelled_frame = f;
     for (int c = 0; c < num_cameras; ++c) {
@@ -217,12 +216,14 @@ SessionTracks TrackSession(const Session& session, const Calibration& calibratio
         track.Set(f, u + 1, p.y());
       }
     }
-    for (std::vector<std::vector<BeadDetection>>& frame : kept) {
-      for (BeadDetection& d : frame[c]) d.centre_px = estimates[d.colour].correction.Apply(d.centre_px);
-    }
   }
-  for (size_t f = 0; f < kept.size(); ++f) on_detections(static_cast<int64_t>(f), kept[f]);
   return out;
+}
+
+Eigen::Vector2d SessionTracks::CorrectedCentre(int camera, const BeadDetection& d) const {
+  FACEWORK_CHECK(camera >= 0 && camera < static_cast<int>(phase_corrections.size()));
+  FACEWORK_CHECK(d.colour >= 0 && d.colour < static_cast<int>(phase_corrections[camera].size()));
+  return phase_corrections[camera][d.colour].correction.Apply(d.centre_px);
 }
 
 void WriteSessionTracks(const Session& session, const SessionTracks& tracks, const fs::path& folder) {

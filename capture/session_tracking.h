@@ -69,6 +69,10 @@ struct SessionTracks {
   // disabled, with too few centres or when the two halves of the beads
   // disagree on both.
   std::vector<std::vector<SubpixelPhaseEstimate>> phase_corrections;
+
+  // A detection's centre with its camera's phase correction for its colour
+  // applied, as in the tracks.
+  Eigen::Vector2d CorrectedCentre(int camera, const BeadDetection& d) const;
 };
 
 // Detects and labels the beads of every frame of every camera (BeadDetector,
@@ -77,8 +81,9 @@ struct SessionTracks {
 // truncate_to_shortest) or frame rates or clock offsets between cameras.
 // Progress: one unit per frame of every camera; cancellable. When given,
 // `on_detections` sees every frame's detections (per camera, in session
-// order, phase-corrected as the tracks) in frame order once every frame is
-// tracked, e.g. to keep them for model-based tracking.
+// order) in frame order as each frame is tracked, e.g. to stream them to a
+// file for model-based tracking. They are the raw centres: the phase
+// correction is known only at the end (SessionTracks::CorrectedCentre).
 using DetectionObserver = std::function<void(int64_t frame, const std::vector<std::vector<BeadDetection>>& found)>;
 SessionTracks TrackSession(const Session& session, const Calibration& calibration, const TrackSessionOptions& options,
                            JobControl& job = NullJob(), const DetectionObserver& on_detections = {});

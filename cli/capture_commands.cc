@@ -66,7 +66,10 @@ void RunTrack(const CommonOptions& options, const TrackFlags& flags) {
                      for (size_t c = 0; c < found.size(); ++c) writers[c]->Add(f, found[c]);
                    });
   step.Finish();
-  for (auto& w : writers) w->Close();
+  // The detections were written raw: their centres get the tracks' phase correction now.
+  for (size_t c = 0; c < writers.size(); ++c) {
+    writers[c]->Close([&](const BeadDetection& d) { return tracks.CorrectedCentre(static_cast<int>(c), d); });
+  }
   WriteSessionTracks(session, tracks, folder);
   int64_t ambiguous = 0;
   for (const TrackingEvent& e : tracks.events) ambiguous += e.kind == TrackingEvent::Kind::kAmbiguous;

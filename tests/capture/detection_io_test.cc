@@ -45,6 +45,29 @@ TEST(DetectionIoTest, RoundTripsFramesInOrder) {
   EXPECT_EQ(d.Find(6), nullptr);
 }
 
+TEST(DetectionIoTest, CorrectsTheCentresInPlaceOnClose) {
+  const fs::path path = fs::path(testing::TempDir()) / "detection_io_corrected.fdet";
+  fs::remove(path);
+  DetectionWriter w(path, 4);
+  w.Add(0, {Make(1.25, 2.5, 0), Make(100.125, 7, 3)});
+  w.Add(2, {});
+  w.Add(5, {Make(-1, 480.5, 1)});
+  // A shift that depends on the colour, as the phase correction does.
+  w.Close([](const BeadDetection& d) { return Eigen::Vector2d(d.centre_px.x() + d.colour, d.centre_px.y() - 0.5); });
+  const CameraDetections d = ReadDetections(path);
+  ASSERT_EQ(d.frames, (std::vector<int64_t>{0, 2, 5}));
+  ASSERT_EQ(d.Find(0)->size(), 2u);
+  EXPECT_EQ((*d.Find(0))[0].centre_px, Eigen::Vector2d(1.25, 2.0));
+  EXPECT_EQ((*d.Find(0))[1].centre_px, Eigen::Vector2d(103.125, 6.5));
+  EXPECT_TRUE(d.Find(2)->empty());
+  EXPECT_EQ((*d.Find(5))[0].centre_px, Eigen::Vector2d(0, 480.0));
+  // Only the centres change.
+  EXPECT_EQ((*d.Find(5))[0].colour, 1);
+  EXPECT_FLOAT_EQ((*d.Find(5))[0].area_px, 30.5);
+  EXPECT_FLOAT_EQ((*d.Find(5))[0].roundness, 0.75);
+  EXPECT_FLOAT_EQ((*d.Find(5))[0].confidence, 0.5);
+}
+
 TEST(DetectionIoTest, CorruptFilesNameTheByte) {
   const fs::path path = fs::path(testing::TempDir()) / "good.fdet";
   {

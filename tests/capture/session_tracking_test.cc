@@ -206,9 +206,9 @@ TEST(SessionTrackingTest, RemovesTheSubpixelPhaseBiasOfTheCentres) {
   EXPECT_EQ(corrected.labelled_observations, raw.labelled_observations);
   const double before = WorstPhaseBias(session, raw, truth), after = WorstPhaseBias(session, corrected, truth);
   EXPECT_LT(after, 0.5 * before) << before << " px -> " << after << " px";
-  // The detections handed on are corrected as the tracks are.
+  // The detections handed on are the raw ones; corrected, they are the tracks'.
   ASSERT_EQ(static_cast<int64_t>(seen.size()), corrected.tracks[0].num_frames());
-  int64_t found_in_detections = 0, labelled = 0;
+  int64_t found_in_detections = 0, labelled = 0, moved = 0;
   for (size_t c = 0; c < session.cameras.size(); ++c) {
     for (size_t f = 0; f < seen.size(); ++f) {
       for (size_t b = 0; b < session.beads.size(); ++b) {
@@ -218,8 +218,9 @@ TEST(SessionTrackingTest, RemovesTheSubpixelPhaseBiasOfTheCentres) {
         const Eigen::Vector2d p(corrected.tracks[c].value(static_cast<int64_t>(f), u),
                                 corrected.tracks[c].value(static_cast<int64_t>(f), u + 1));
         for (const BeadDetection& d : seen[f][c]) {
-          if (d.centre_px == p) {
+          if (corrected.CorrectedCentre(static_cast<int>(c), d) == p) {
             ++found_in_detections;
+            moved += d.centre_px != p;
             break;
           }
         }
@@ -227,6 +228,7 @@ TEST(SessionTrackingTest, RemovesTheSubpixelPhaseBiasOfTheCentres) {
     }
   }
   EXPECT_EQ(found_in_detections, labelled);
+  EXPECT_GT(moved, labelled / 2);
 }
 
 TEST(SessionTrackingTest, BadInputIsNamed) {

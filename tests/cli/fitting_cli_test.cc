@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "capture/calibration_io.h"
+#include "capture/detection_io.h"
 #include "capture/marker_io.h"
 #include "capture/marker_set.h"
 #include "core/atomic_file.h"
@@ -182,10 +183,35 @@ TEST_F(FittingCli, RunGivesArticulationAndMeshes) {
     EXPECT_EQ(cameras, 4u);
     return offsets;
   };
+  // The .fdet detections are streamed raw and corrected when tracking ends:
+  // every labelled centre of the tracks is one of its frame's detections.
+  const auto tracks_in_detections = [&]() {
+    for (const char* camera : {"cam0", "cam3"}) {
+      const Trajectory track = ReadTrajectory(derived / "tracks" / (std::string(camera) + ".ftraj"));
+      const CameraDetections found = ReadDetections(derived / "tracks" / (std::string(camera) + ".fdet"));
+      int64_t labelled = 0, matched = 0;
+      for (int64_t f = 0; f < track.num_frames(); f += 7) {
+        const std::vector<BeadDetection>* list = found.Find(f);
+        ASSERT_NE(list, nullptr) << camera << " frame " << f;
+        for (int k = 0; k + 2 < track.num_channels(); k += 3) {
+          if (!track.IsValid(f, k)) continue;
+          ++labelled;
+          const Eigen::Vector2d p(track.value(f, k), track.value(f, k + 1));
+          // The tracks are stored as float32.
+          matched += std::any_of(list->begin(), list->end(),
+                                 [&](const BeadDetection& d) { return (d.centre_px - p).norm() < 1e-3; });
+        }
+      }
+      EXPECT_GT(labelled, 0) << camera;
+      EXPECT_EQ(matched, labelled) << camera;
+    }
+  };
   EXPECT_GT(phase_offsets(), 0u);
+  tracks_in_detections();
   const RunResult raw = RunFacework("track --quiet --no-phase-correction --session " + dir_->string());
   ASSERT_EQ(raw.status, 0) << raw.out;
   EXPECT_EQ(phase_offsets(), 0u);
+  tracks_in_detections();
 
   // fit --mesh: another generic mesh (CANDIDE-3's .wfm, when ../shared has
   // it), or a malformed OBJ named with its line.
