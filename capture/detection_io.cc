@@ -1,8 +1,15 @@
 #include "capture/detection_io.h"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <limits>
+#include <utility>
 
 #include "core/byte_io.h"
 #include "core/error.h"
@@ -30,6 +37,24 @@ T Get(const char* bytes) {
   return value;
 }
 
+// One detection's record; the errors name the file, the byte and the frame.
+BeadDetection DecodeDetection(const char* r, int num_colours, const fs::path& path, size_t at, int64_t frame) {
+  BeadDetection d;
+  d.centre_px = Eigen::Vector2d(Get<double>(r), Get<double>(r + 8));
+  d.colour = Get<int32_t>(r + 16);
+  d.area_px = Get<float>(r + 20);
+  d.roundness = Get<float>(r + 24);
+  d.confidence = Get<float>(r + 28);
+  if (!d.centre_px.allFinite()) {
+    throw Error(StrCat(path.string(), ": byte ", at, ": frame ", frame, ": a detection at a non-finite position"));
+  }
+  if (d.colour < 0 || d.colour >= num_colours) {
+    throw Error(StrCat(path.string(), ": byte ", at, ": frame ", frame, ": colour ", d.colour, "; expected 0..",
+                       num_colours - 1));
+  }
+  return d;
+}
+
 // Rewrites the centres of a .fdet file's records in place, frame by frame.
 void CorrectCentresInPlace(const fs::path& temp, const fs::path& target,
                            const std::function<Eigen::Vector2d(const BeadDetection&)>& correct_centre) {
@@ -45,13 +70,7 @@ void CorrectCentresInPlace(const fs::path& temp, const fs::path& target,
     if (!io.read(block.data(), static_cast<std::streamsize>(block.size()))) break;
     for (uint32_t i = 0; i < count; ++i) {
       char* r = block.data() + i * kRecordBytes;
-      BeadDetection d;
-      d.centre_px = Eigen::Vector2d(Get<double>(r), Get<double>(r + 8));
-      d.colour = Get<int32_t>(r + 16);
-      d.area_px = Get<float>(r + 20);
-      d.roundness = Get<float>(r + 24);
-      d.confidence = Get<float>(r + 28);
-      const Eigen::Vector2d p = correct_centre(d);
+      const Eigen::Vector2d p = correct_centre(DecodeDetection(r, std::numeric_limits<int>::max(), target, 0, 0));
       std::memcpy(r, &p.x(), 8);
       std::memcpy(r + 8, &p.y(), 8);
     }
@@ -66,7 +85,99 @@ void CorrectCentresInPlace(const fs::path& temp, const fs::path& target,
   }
 }
 
+// The frame order and the length of a frame's record, checked against what
+// the file holds after it.
+void CheckFrameRecord(const fs::path& path, size_t record, int64_t frame, int64_t previous, uint32_t count,
+                      uint64_t bytes_left) {
+  if (frame < 0 || frame <= previous) {
+    throw Error(StrCat(path.string(), ": byte ", record, ": frame ", frame, " after frame ", previous,
+                       "; expected increasing frame indices"));
+  }
+  if (static_cast<uint64_t>(count) * kRecordBytes > bytes_left) {
+    throw Error(StrCat(path.string(), ": byte ", record, ": frame ", frame, " claims ", count,
+                       " detections; the file ends before them"));
+  }
+}
+
+// Reads exactly `size` bytes at `offset`; an error names `what` and where it
+// begins (`what_at`) when the file ends before them.
+void ReadAt(int fd, const fs::path& path, uint64_t offset, size_t size, char* out, const char* what,
+            uint64_t what_at) {
+  size_t done = 0;
+  while (done < size) {
+    const ssize_t n = ::pread(fd, out + done, size - done, static_cast<off_t>(offset + done));
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      throw Error(StrCat(path.string(), ": byte ", offset + done, ": cannot read (", std::strerror(errno), ")"));
+    }
+    if (n == 0) throw Error(StrCat(path.string(), ": byte ", what_at, ": truncated; expected ", what));
+    done += static_cast<size_t>(n);
+  }
+}
+
 }  // namespace
+
+DetectionFile::DetectionFile(const fs::path& path) : path_(path) {
+  fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd_ < 0) throw Error(StrCat(path.string(), ": cannot read (", std::strerror(errno), ")"));
+  struct stat info;
+  if (::fstat(fd_, &info) != 0) throw Error(StrCat(path.string(), ": cannot read its size"));
+  const uint64_t size = static_cast<uint64_t>(info.st_size);
+  char header[kHeaderBytes];
+  if (size < kHeaderBytes || (ReadAt(fd_, path, 0, kHeaderBytes, header, "the header", 0),
+                              std::memcmp(header, kMagic, sizeof(kMagic)) != 0)) {
+    ::close(fd_);
+    fd_ = -1;
+    throw Error(StrCat(path.string(), ": byte 0: not a facework detection file (expected \"FWDET\" version 1)"));
+  }
+  num_colours_ = static_cast<int>(Get<uint32_t>(header + sizeof(kMagic)));
+  try {
+    for (uint64_t at = kHeaderBytes; at < size;) {
+      char head[12];
+      const bool whole_index = at + 8 <= size;
+      ReadAt(fd_, path, at, sizeof(head), head, whole_index ? "a detection count" : "a frame index",
+             whole_index ? at + 8 : at);
+      const int64_t frame = Get<int64_t>(head);
+      const uint32_t count = Get<uint32_t>(head + 8);
+      CheckFrameRecord(path, at, frame, frames_.empty() ? -1 : frames_.back(), count, size - at - sizeof(head));
+      frames_.push_back(frame);
+      offsets_.push_back(at + sizeof(head));
+      counts_.push_back(count);
+      at += sizeof(head) + static_cast<uint64_t>(count) * kRecordBytes;
+    }
+  } catch (...) {
+    ::close(fd_);
+    fd_ = -1;
+    throw;
+  }
+}
+
+DetectionFile::~DetectionFile() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+DetectionFile::DetectionFile(DetectionFile&& other) noexcept
+    : path_(std::move(other.path_)),
+      fd_(std::exchange(other.fd_, -1)),
+      num_colours_(other.num_colours_),
+      frames_(std::move(other.frames_)),
+      offsets_(std::move(other.offsets_)),
+      counts_(std::move(other.counts_)) {}
+
+bool DetectionFile::Read(int64_t frame, std::vector<BeadDetection>* out) const {
+  out->clear();
+  const auto it = std::lower_bound(frames_.begin(), frames_.end(), frame);
+  if (it == frames_.end() || *it != frame) return false;
+  const size_t i = static_cast<size_t>(it - frames_.begin());
+  std::vector<char> bytes(counts_[i] * kRecordBytes);
+  ReadAt(fd_, path_, offsets_[i], bytes.size(), bytes.data(), "a detection", offsets_[i]);
+  out->reserve(counts_[i]);
+  for (uint32_t k = 0; k < counts_[i]; ++k) {
+    out->push_back(DecodeDetection(bytes.data() + k * kRecordBytes, num_colours_, path_, offsets_[i] + k * kRecordBytes,
+                                   frame));
+  }
+  return true;
+}
 
 const std::vector<BeadDetection>* CameraDetections::Find(int64_t frame) const {
   const auto it = std::lower_bound(frames.begin(), frames.end(), frame);
@@ -123,31 +234,14 @@ CameraDetections ParseDetections(const std::string& bytes, const fs::path& path)
   while (!in.AtEnd()) {
     const size_t record = in.pos();
     const int64_t frame = in.Read<int64_t>("a frame index");
-    if (frame < 0 || (!out.frames.empty() && frame <= out.frames.back())) {
-      throw Error(StrCat(path.string(), ": byte ", record, ": frame ", frame, " after frame ",
-                         out.frames.empty() ? -1 : out.frames.back(), "; expected increasing frame indices"));
-    }
     const uint32_t count = in.Read<uint32_t>("a detection count");
-    if (static_cast<uint64_t>(count) * kRecordBytes > bytes.size() - in.pos()) {
-      throw Error(StrCat(path.string(), ": byte ", record, ": frame ", frame, " claims ", count,
-                         " detections; the file ends before them"));
-    }
-    std::vector<BeadDetection> list(count);
-    for (BeadDetection& d : list) {
+    CheckFrameRecord(path, record, frame, out.frames.empty() ? -1 : out.frames.back(), count,
+                     bytes.size() - in.pos());
+    std::vector<BeadDetection> list;
+    list.reserve(count);
+    for (uint32_t k = 0; k < count; ++k) {
       const size_t at = in.pos();
-      d.centre_px.x() = in.Read<double>("u");
-      d.centre_px.y() = in.Read<double>("v");
-      d.colour = in.Read<int32_t>("a colour");
-      d.area_px = in.Read<float>("an area");
-      d.roundness = in.Read<float>("a roundness");
-      d.confidence = in.Read<float>("a confidence");
-      if (!d.centre_px.allFinite()) {
-        throw Error(StrCat(path.string(), ": byte ", at, ": frame ", frame, ": a detection at a non-finite position"));
-      }
-      if (d.colour < 0 || d.colour >= out.num_colours) {
-        throw Error(StrCat(path.string(), ": byte ", at, ": frame ", frame, ": colour ", d.colour,
-                           "; expected 0..", out.num_colours - 1));
-      }
+      list.push_back(DecodeDetection(in.Take(kRecordBytes, "a detection"), out.num_colours, path, at, frame));
     }
     out.frames.push_back(frame);
     out.detections.push_back(std::move(list));

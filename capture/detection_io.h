@@ -51,6 +51,34 @@ class DetectionWriter {
   int64_t last_frame_ = -1;
 };
 
+// A .fdet file read one frame at a time, from any thread: what model-based
+// tracking of a long session reads instead of every detection in memory.
+// Opening it checks the header and walks the frame records (their order and
+// lengths); each Read checks its detections.
+class DetectionFile {
+ public:
+  explicit DetectionFile(const std::filesystem::path& path);
+  ~DetectionFile();
+  DetectionFile(DetectionFile&& other) noexcept;
+  DetectionFile(const DetectionFile&) = delete;
+  DetectionFile& operator=(const DetectionFile&) = delete;
+  DetectionFile& operator=(DetectionFile&&) = delete;
+
+  int num_colours() const { return num_colours_; }
+  const std::vector<int64_t>& frames() const { return frames_; }
+  // The frame's detections into *out; false (and *out empty) when the file
+  // does not have the frame. Errors as ReadDetections.
+  bool Read(int64_t frame, std::vector<BeadDetection>* out) const;
+
+ private:
+  std::filesystem::path path_;
+  int fd_ = -1;
+  int num_colours_ = 0;
+  std::vector<int64_t> frames_;    // increasing
+  std::vector<uint64_t> offsets_;  // per frame, of its first detection
+  std::vector<uint32_t> counts_;   // per frame
+};
+
 // Reads a .fdet file. Errors (facework::Error) name the file and the byte
 // offset: a bad magic, a truncated record, frames out of order, a colour out
 // of range, a coordinate that is not finite.

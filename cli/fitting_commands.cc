@@ -183,12 +183,20 @@ void RunAnalyze(const CommonOptions& options, const AnalyzeFlags& flags) {
     if (b < 0) throw Error(StrCat(model_path.string(), ": bead ", Quote(id), " is not in the session"));
     colour.push_back(session.PaletteIndex(session.beads[static_cast<size_t>(b)].colour));
   }
-  std::vector<CameraDetections> detections;
+  // The detections are read a frame at a time as the runs need them.
+  std::vector<DetectionFile> detection_files;
   for (const SessionCamera& c : session.cameras) {
     const fs::path path = out / "tracks" / (c.id + ".fdet");
     if (!fs::exists(path)) throw Error(StrCat(path.string(), ": missing; expected the output of `facework track`"));
-    detections.push_back(ReadDetections(path));
+    detection_files.emplace_back(path);
+    if (detection_files.back().num_colours() != static_cast<int>(session.palette.size())) {
+      throw Error(StrCat(path.string(), ": ", detection_files.back().num_colours(), " colours; expected the ",
+                         session.palette.size(), " of the session's palette (run `facework track` again)"));
+    }
   }
+  const FrameDetections detections = [&](int camera, int64_t frame, std::vector<BeadDetection>* found) {
+    return detection_files[static_cast<size_t>(camera)].Read(frame, found);
+  };
   const MarkerSet in_head = ReadStep(out / "beads_head", "fit");
   if (in_head.labels != model.bead_ids) {
     throw Error(StrCat(model_path.string(), ": its beads differ from ", (out / "beads_head.ftraj").string(),

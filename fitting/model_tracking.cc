@@ -223,6 +223,19 @@ std::vector<ModelFrame> TrackModelOverFrames(const ArticulatoryModel& model, con
                                              const std::vector<ModelStart>& starts,
                                              const ModelTrackingOptions& options, JobControl& job) {
   FACEWORK_CHECK_EQ(detections.size(), cameras.size());
+  const FrameDetections in_memory = [&](int camera, int64_t frame, std::vector<BeadDetection>* out) {
+    const std::vector<BeadDetection>* found = detections[static_cast<size_t>(camera)].Find(frame);
+    if (found == nullptr) return false;
+    *out = *found;
+    return true;
+  };
+  return TrackModelOverFrames(model, cameras, bead_colour, in_memory, num_frames, starts, options, job);
+}
+
+std::vector<ModelFrame> TrackModelOverFrames(const ArticulatoryModel& model, const std::vector<Camera>& cameras,
+                                             const std::vector<int>& bead_colour, const FrameDetections& detections,
+                                             int64_t num_frames, const std::vector<ModelStart>& starts,
+                                             const ModelTrackingOptions& options, JobControl& job) {
   options.Check();
   std::vector<ModelFrame> out(static_cast<size_t>(num_frames));
   // The runs [begin, end) from each start (in frame order, one per frame)
@@ -246,9 +259,12 @@ std::vector<ModelFrame> TrackModelOverFrames(const ArticulatoryModel& model, con
     const ModelStart& start = *run_starts[static_cast<size_t>(r)];
     const int64_t end = r + 1 < runs ? run_starts[static_cast<size_t>(r + 1)]->frame : num_frames;
     tracker.Reset(start.world_from_head, start.params);
+    std::vector<std::vector<BeadDetection>> found(cameras.size());
     std::vector<const std::vector<BeadDetection>*> frame(cameras.size());
     for (int64_t f = start.frame; f < end; ++f) {
-      for (size_t c = 0; c < cameras.size(); ++c) frame[c] = detections[c].Find(f);
+      for (size_t c = 0; c < cameras.size(); ++c) {
+        frame[c] = detections(static_cast<int>(c), f, &found[c]) ? &found[c] : nullptr;
+      }
       out[static_cast<size_t>(f)] = tracker.Track(frame);
       job.Advance();
     }

@@ -133,6 +133,14 @@ std::vector<ModelStart> RunStarts(std::vector<int64_t> run_begins, int64_t num_f
                                   const std::function<std::optional<Rigid3d>(int64_t)>& pose_at,
                                   const Eigen::MatrixXd& params);
 
+// Camera `camera`'s detections of `frame` into *out; false when it has none
+// for that frame. Called from the runs' threads at once.
+using FrameDetections = std::function<bool(int camera, int64_t frame, std::vector<BeadDetection>* out)>;
+std::vector<ModelFrame> TrackModelOverFrames(const ArticulatoryModel& model, const std::vector<Camera>& cameras,
+                                             const std::vector<int>& bead_colour, const FrameDetections& detections,
+                                             int64_t num_frames, const std::vector<ModelStart>& starts,
+                                             const ModelTrackingOptions& options, JobControl& job = NullJob());
+// The same on every camera's detections in memory.
 std::vector<ModelFrame> TrackModelOverFrames(const ArticulatoryModel& model, const std::vector<Camera>& cameras,
                                              const std::vector<int>& bead_colour,
                                              const std::vector<CameraDetections>& detections, int64_t num_frames,

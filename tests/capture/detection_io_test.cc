@@ -77,15 +77,27 @@ TEST(DetectionIoTest, CorruptFilesNameTheByte) {
   }
   const std::string bytes = ReadFile(path);
   const fs::path bad = fs::path(testing::TempDir()) / "bad.fdet";
+  // Both readers give the same errors: the whole file, and the one read a
+  // frame at a time (on opening, or on reading the frame).
   const auto expect_error = [&](const std::string& content, const std::string& fragment) {
     WriteFileAtomically(bad, content);
-    try {
-      ReadDetections(bad);
-      ADD_FAILURE() << "no error";
-    } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
-      EXPECT_NE(std::string(e.what()).find("bad.fdet"), std::string::npos) << e.what();
-    }
+    const auto expect = [&](const auto& read, const char* reader) {
+      try {
+        read();
+        ADD_FAILURE() << reader << ": no error";
+      } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << reader << ": " << e.what();
+        EXPECT_NE(std::string(e.what()).find("bad.fdet"), std::string::npos) << reader << ": " << e.what();
+      }
+    };
+    expect([&] { ReadDetections(bad); }, "ReadDetections");
+    expect(
+        [&] {
+          const DetectionFile file(bad);
+          std::vector<BeadDetection> list;
+          for (const int64_t f : file.frames()) file.Read(f, &list);
+        },
+        "DetectionFile");
   };
   expect_error("not a detection file", "byte 0: not a facework detection file");
   expect_error(bytes.substr(0, bytes.size() - 3), "the file ends before them");
@@ -102,6 +114,54 @@ TEST(DetectionIoTest, CorruptFilesNameTheByte) {
       EXPECT_TRUE(n == 12) << n;
       EXPECT_TRUE(d.frames.empty());
     } catch (const Error&) {
+    }
+    try {
+      const DetectionFile file(bad);
+      EXPECT_TRUE(n == 12) << n;
+      EXPECT_TRUE(file.frames().empty());
+    } catch (const Error&) {
+    }
+  }
+  try {
+    DetectionFile(fs::path(testing::TempDir()) / "no_such.fdet");
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("no_such.fdet: cannot read"), std::string::npos) << e.what();
+  }
+}
+
+TEST(DetectionIoTest, AFileReadFrameByFrameGivesWhatTheWholeFileGives) {
+  const fs::path path = fs::path(testing::TempDir()) / "detection_io_frames.fdet";
+  fs::remove(path);
+  DetectionWriter w(path, 4);
+  std::vector<int64_t> frames;
+  for (int64_t f = 0; f < 50; f += 1 + f % 3) {
+    std::vector<BeadDetection> list;
+    for (int k = 0; k < f % 7; ++k) list.push_back(Make(0.5 * f + k, 100.25 - k, k % 4));
+    w.Add(f, list);
+    frames.push_back(f);
+  }
+  w.Close();
+  const CameraDetections whole = ReadDetections(path);
+  DetectionFile moved(path);
+  const DetectionFile file(std::move(moved));
+  EXPECT_EQ(file.num_colours(), 4);
+  EXPECT_EQ(file.frames(), frames);
+  std::vector<BeadDetection> list;
+  for (int64_t f = -1; f < 52; ++f) {
+    const std::vector<BeadDetection>* expected = whole.Find(f);
+    ASSERT_EQ(file.Read(f, &list), expected != nullptr) << f;
+    if (expected == nullptr) {
+      EXPECT_TRUE(list.empty());
+      continue;
+    }
+    ASSERT_EQ(list.size(), expected->size()) << f;
+    for (size_t k = 0; k < list.size(); ++k) {
+      EXPECT_EQ(list[k].centre_px, (*expected)[k].centre_px);
+      EXPECT_EQ(list[k].colour, (*expected)[k].colour);
+      EXPECT_EQ(list[k].area_px, (*expected)[k].area_px);
+      EXPECT_EQ(list[k].roundness, (*expected)[k].roundness);
+      EXPECT_EQ(list[k].confidence, (*expected)[k].confidence);
     }
   }
 }

@@ -158,6 +158,18 @@ TEST_F(FittingCli, RunGivesArticulationAndMeshes) {
   const RunResult two = RunFacework("analyze --quiet --no-meshes --threads 2 --session " + dir_->string());
   ASSERT_EQ(two.status, 0) << two.out;
   EXPECT_EQ(ReadFile(derived / "articulation" / "session.ftraj"), params_one);
+  // Detections of another palette are refused by name.
+  const fs::path fdet = derived / "tracks" / "cam0.fdet";
+  const std::string kept_fdet = ReadFile(fdet);
+  {
+    DetectionWriter other(fdet, 2);
+    other.Add(0, {});
+    other.Close();
+  }
+  const RunResult palette = RunFacework("analyze --quiet --no-meshes --session " + dir_->string());
+  EXPECT_EQ(palette.status, 1);
+  EXPECT_NE(palette.out.find("cam0.fdet: 2 colours; expected the "), std::string::npos) << palette.out;
+  WriteFileAtomically(fdet, kept_fdet);
 
   // A recipe naming an unknown bead is refused with the file and place.
   const fs::path recipe = *dir_ / "bad_recipe.json";
