@@ -1,5 +1,9 @@
 #include "capture/media_reader.h"
 
+#include <mutex>
+#include <utility>
+#include <vector>
+
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/atomic_file.h"
@@ -25,6 +29,65 @@ bool EndsComplete(const std::string& bytes) {
   }
   if (bytes.size() >= 8 && bytes.compare(0, 8, "\x89PNG\r\n\x1A\n", 8) == 0) return tail_has("IEND", 16);
   return true;
+}
+
+// A cv::Mat allocator that keeps freed buffers for the next allocation of
+// the same size (at most kKeptBuffers of them; thread-safe). Decoding into a
+// released Mat with this allocator reuses its buffer and still shows a failed
+// decode as an empty Mat (cv::imdecode leaves a non-empty destination as it
+// was when it cannot read the header).
+class RecyclingAllocator final : public cv::MatAllocator {
+ public:
+  static constexpr size_t kKeptBuffers = 256;
+
+  cv::UMatData* allocate(int dims, const int* sizes, int type, void* data0, size_t* step, cv::AccessFlag flags,
+                         cv::UMatUsageFlags usage) const override {
+    if (data0 != nullptr) return cv::Mat::getStdAllocator()->allocate(dims, sizes, type, data0, step, flags, usage);
+    size_t total = CV_ELEM_SIZE(type);
+    for (int i = dims - 1; i >= 0; --i) {
+      if (step != nullptr) step[i] = total;
+      total *= static_cast<size_t>(sizes[i]);
+    }
+    void* buffer = nullptr;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      for (size_t i = kept_.size(); i-- > 0;) {
+        if (kept_[i].first == total) {
+          buffer = kept_[i].second;
+          kept_.erase(kept_.begin() + static_cast<std::ptrdiff_t>(i));
+          break;
+        }
+      }
+    }
+    if (buffer == nullptr) buffer = cv::fastMalloc(total);
+    cv::UMatData* u = new cv::UMatData(this);
+    u->data = u->origdata = static_cast<uchar*>(buffer);
+    u->size = total;
+    return u;
+  }
+  bool allocate(cv::UMatData* u, cv::AccessFlag, cv::UMatUsageFlags) const override { return u != nullptr; }
+  void deallocate(cv::UMatData* u) const override {
+    if (u == nullptr) return;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (kept_.size() < kKeptBuffers) {
+        kept_.emplace_back(u->size, u->origdata);
+        u->origdata = nullptr;
+      }
+    }
+    if (u->origdata != nullptr) cv::fastFree(u->origdata);
+    delete u;
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  mutable std::vector<std::pair<size_t, void*>> kept_;
+};
+
+// Never destroyed: Mats may outlive static destruction.
+RecyclingAllocator* FrameAllocator() {
+  static RecyclingAllocator* const allocator = new RecyclingAllocator;
+  return allocator;
 }
 
 }  // namespace
@@ -66,8 +129,14 @@ void FrameReader::CheckSize(const cv::Mat& frame, const std::string& where) cons
 }
 
 cv::Mat FrameReader::Read(int64_t index) {
-  FACEWORK_CHECK_MSG(index >= 0 && index < num_frames_, "frame ", index, " of ", num_frames_);
   cv::Mat frame;
+  Read(index, &frame);
+  return frame;
+}
+
+void FrameReader::Read(int64_t index, cv::Mat* out) {
+  FACEWORK_CHECK_MSG(index >= 0 && index < num_frames_, "frame ", index, " of ", num_frames_);
+  cv::Mat& frame = *out;
   if (source_.kind == MediaSource::Kind::kImageSequence) {
     const std::string path = session_.Resolve(source_.ImagePath(index)).string();
     std::string bytes;
@@ -80,10 +149,14 @@ cv::Mat FrameReader::Read(int64_t index) {
       throw Error(StrCat(what_, ": ", path, ": truncated image (", bytes.size(),
                          " bytes, no end-of-image marker); expected a complete JPEG or PNG file"));
     }
-    frame = cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8UC1, bytes.data()), cv::IMREAD_COLOR);
+    // Released, so that a failed decode leaves it empty; its buffer comes back
+    // from the allocator.
+    frame.release();
+    frame.allocator = FrameAllocator();
+    cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8UC1, bytes.data()), cv::IMREAD_COLOR, &frame);
     if (frame.empty()) throw Error(StrCat(what_, ": ", path, ": cannot decode the image (corrupt or not an image)"));
     CheckSize(frame, path);
-    return frame;
+    return;
   }
   FACEWORK_CHECK_MSG(index >= next_, "video frames must be read in order");
   while (next_ <= index) {
@@ -94,7 +167,6 @@ cv::Mat FrameReader::Read(int64_t index) {
     ++next_;
   }
   CheckSize(frame, StrCat(source_.path, " frame ", index));
-  return frame;
 }
 
 }  // namespace facework

@@ -30,6 +30,11 @@ class FrameReader {
   std::string FrameName(int64_t index) const;
   // Frame `index` as 8-bit BGR. Videos must be read in increasing order.
   cv::Mat Read(int64_t index);
+  // The same into *frame, reusing its buffer when it has the frame's size:
+  // a frame decoded into fresh memory costs a page fault every 4 KB, which
+  // made tracking a third slower (kept buffers: `facework track` 23 -> 14 s
+  // on a 2430-frame, 4-camera session, system time 9 -> 0.9 s).
+  void Read(int64_t index, cv::Mat* frame);
 
  private:
   void CheckSize(const cv::Mat& frame, const std::string& where) const;

@@ -170,12 +170,12 @@ SessionTracks TrackSession(const Session& session, const Calibration& calibratio
   job.Begin("tracking the beads", num_frames * num_cameras);
   if (!options.roi) {
     const int64_t batch = options.batch_frames;
+    std::vector<std::vector<cv::Mat>> images(num_cameras, std::vector<cv::Mat>(batch));
     for (int64_t first = 0; first < num_frames; first += batch) {
       job.ThrowIfCancelled();
       const int64_t count = std::min(batch, num_frames - first);
-      std::vector<std::vector<cv::Mat>> images(num_cameras);
       ParallelFor(0, num_cameras, threads, [&](int64_t c) {
-        for (int64_t f = first; f < first + count; ++f) images[c].push_back(readers[c]->Read(f));
+        for (int64_t f = first; f < first + count; ++f) readers[c]->Read(f, &images[c][f - first]);
       });
       std::vector<std::vector<std::vector<BeadDetection>>> found(count,
                                                                  std::vector<std::vector<BeadDetection>>(num_cameras));

@@ -53,6 +53,39 @@ TEST_F(MediaReaderTest, ImageSequence) {
   }
 }
 
+// Frames read into one reused Mat keep its buffer and each get their own
+// pixels; a frame that does not decode is an error, not the previous frame
+// left in the buffer.
+TEST_F(MediaReaderTest, ReadsIntoAReusedBuffer) {
+  MediaSource source;
+  source.kind = MediaSource::Kind::kImageSequence;
+  source.path = "frames/%d.png";
+  source.num_frames = 3;
+  FrameReader reader(session_, source, "camera c", 64, 48);
+  cv::Mat frame;
+  reader.Read(0, &frame);
+  const uchar* buffer = frame.data;
+  for (int i : {1, 2, 0, 2}) {
+    reader.Read(i, &frame);
+    EXPECT_EQ(frame.at<cv::Vec3b>(5, 7)[0], i * 40) << i;
+    EXPECT_EQ(frame.data, buffer) << i;
+  }
+  // A header that does not parse, then no decoder at all.
+  std::vector<uchar> png;
+  cv::imencode(".png", cv::Mat(48, 64, CV_8UC3, cv::Scalar(1, 2, 3)), png);
+  std::string bad_header(png.begin(), png.end());
+  for (size_t k = 8; k < 33; ++k) bad_header[k] = '\x11';
+  for (const std::string& bytes : {bad_header, std::string("not a png")}) {
+    WriteFileAtomically(session_.directory / "frames" / "1.png", bytes);
+    try {
+      reader.Read(1, &frame);
+      ADD_FAILURE() << "no error; the frame reads as " << frame.at<cv::Vec3b>(5, 7);
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("1.png: cannot decode"), std::string::npos) << e.what();
+    }
+  }
+}
+
 // A truncated JPEG or PNG is an error naming the file, not a frame whose
 // lost rows decode grey; a missing one is named too.
 TEST_F(MediaReaderTest, TruncatedAndMissingImages) {
