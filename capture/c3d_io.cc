@@ -14,6 +14,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/parallel.h"
 #include "core/strings.h"
 
 // C3D layout, in 512-byte blocks counted from 1: block 1 is the header,
@@ -694,7 +695,8 @@ MarkerSet ParseC3d(const std::string& data, const fs::path& path, const C3dReadO
   return set;
 }
 
-void WriteC3d(const MarkerSet& set, const fs::path& path, const C3dWriteOptions& options) {
+void WriteC3d(const MarkerSet& set, const fs::path& path, const C3dWriteOptions& options, int threads,
+              JobControl& job) {
   options.Check();
   set.Check();
   const auto fail = [&](const std::string& message) { throw Error(StrCat(path.string(), ": ", message)); };
@@ -801,30 +803,34 @@ void WriteC3d(const MarkerSet& set, const fs::path& path, const C3dWriteOptions&
   out.Bytes(EncodeParameterSection(groups, static_cast<uint8_t>(num_blocks)));
   FACEWORK_CHECK_EQ(out.str().size(), (data_block - 1) * kBlockBytes);
 
-  out.str().reserve(out.str().size() + static_cast<size_t>(num_frames) * static_cast<size_t>(num_markers) * 16 +
-                    kBlockBytes);
-  for (int64_t f = 0; f < num_frames; ++f) {
-    for (int m = 0; m < num_markers; ++m) {
-      if (!set.IsValid(f, m)) {
-        for (int a = 0; a < 3; ++a) out.Float(0.0f);
-        out.Float(-1.0f);
-        continue;
-      }
-      const Eigen::Vector3d position_mm = 1e3 * set.Position(f, m);
-      for (int a = 0; a < 3; ++a) out.Float(static_cast<float>(position_mm[a]));
-      if (set.IsFilled(f, m)) {
-        out.Float(0.0f);
-        continue;
-      }
-      const double residual_mm = 1e3 * set.residual_m(f, m);
-      int64_t residual = 1;
-      if (std::isfinite(residual_mm)) {
-        residual = std::clamp<int64_t>(std::llround(std::min(residual_mm / scale, 1e6)), 1, 255);
-      }
-      const int64_t cameras = set.camera_mask(f, m) & 0x7fu;
-      out.Float(static_cast<float>((cameras << 8) | residual));
-    }
-  }
+  job.Begin(StrCat("writing ", path.filename().string()), num_frames);
+  AppendInParallel(
+      num_frames, threads, job,
+      [&](int64_t f, std::string* bytes) {
+        ByteWriter frame;
+        for (int m = 0; m < num_markers; ++m) {
+          if (!set.IsValid(f, m)) {
+            for (int a = 0; a < 3; ++a) frame.Float(0.0f);
+            frame.Float(-1.0f);
+            continue;
+          }
+          const Eigen::Vector3d position_mm = 1e3 * set.Position(f, m);
+          for (int a = 0; a < 3; ++a) frame.Float(static_cast<float>(position_mm[a]));
+          if (set.IsFilled(f, m)) {
+            frame.Float(0.0f);
+            continue;
+          }
+          const double residual_mm = 1e3 * set.residual_m(f, m);
+          int64_t residual = 1;
+          if (std::isfinite(residual_mm)) {
+            residual = std::clamp<int64_t>(std::llround(std::min(residual_mm / scale, 1e6)), 1, 255);
+          }
+          const int64_t cameras = set.camera_mask(f, m) & 0x7fu;
+          frame.Float(static_cast<float>((cameras << 8) | residual));
+        }
+        *bytes += frame.str();
+      },
+      &out.str());
   out.PadToBlock();
   WriteFileAtomically(path, out.str());
 }

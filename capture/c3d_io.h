@@ -5,6 +5,7 @@
 #include <string>
 
 #include "capture/marker_set.h"
+#include "core/job.h"
 
 namespace facework {
 
@@ -98,7 +99,10 @@ MarkerSet ParseC3d(const std::string& data, const std::filesystem::path& path, c
 // set cannot be stored: first_frame < 1, more than 65535 markers, a label or
 // description longer than 255 bytes, a parameter section beyond 255 blocks;
 // facework::InternalError when the set fails MarkerSet::Check().
-void WriteC3d(const MarkerSet& set, const std::filesystem::path& path, const C3dWriteOptions& options = {});
+// The frames are encoded on `threads` threads (the same bytes for any
+// count); progress one unit a frame, cancellable (then no file is written).
+void WriteC3d(const MarkerSet& set, const std::filesystem::path& path, const C3dWriteOptions& options = {},
+              int threads = 1, JobControl& job = NullJob());
 
 }  // namespace facework
 

@@ -29,7 +29,8 @@ struct MarkerColumns {
 
 }  // namespace
 
-void WriteMarkerCsv(const MarkerSet& set, const fs::path& path, const MarkerCsvWriteOptions& options) {
+void WriteMarkerCsv(const MarkerSet& set, const fs::path& path, const MarkerCsvWriteOptions& options, int threads,
+                    JobControl& job) {
   options.Check();
   set.Check();
   for (const std::string& label : set.labels) {
@@ -69,7 +70,7 @@ void WriteMarkerCsv(const MarkerSet& set, const fs::path& path, const MarkerCsvW
       trajectory.Set(f, column + 5, set.reprojection_px(f, m));  // NaN stays empty
     }
   }
-  WriteTrajectoryCsv(trajectory, path);
+  WriteTrajectoryCsv(trajectory, path, threads, job);
 }
 
 MarkerSet ReadMarkerCsv(const fs::path& path) {

@@ -4,6 +4,7 @@
 #include <filesystem>
 
 #include "capture/marker_set.h"
+#include "core/job.h"
 
 namespace facework {
 
@@ -32,7 +33,10 @@ struct MarkerCsvWriteOptions {
 // Writes the set atomically in the layout above. Throws facework::Error if
 // a label holds a comma or a line break; facework::InternalError if the set
 // fails MarkerSet::Check().
-void WriteMarkerCsv(const MarkerSet& set, const std::filesystem::path& path, const MarkerCsvWriteOptions& options = {});
+// Rows formatted on `threads` threads, progress and cancellation as
+// WriteTrajectoryCsv.
+void WriteMarkerCsv(const MarkerSet& set, const std::filesystem::path& path, const MarkerCsvWriteOptions& options = {},
+                    int threads = 1, JobControl& job = NullJob());
 
 // Reads a marker CSV. Markers are the labels of the ".x" columns, in column
 // order; ".res", ".cams" and "frame" are optional (without "frame",

@@ -39,16 +39,16 @@ MarkerSet ReadMarkers(const fs::path& path) {
   throw InternalError("unreachable marker format");
 }
 
-void WriteMarkers(const MarkerSet& set, const fs::path& path) {
+void WriteMarkers(const MarkerSet& set, const fs::path& path, int threads, JobControl& job) {
   switch (FormatOf(path)) {
     case MarkerFormat::kC3d:
-      WriteC3d(set, path);
+      WriteC3d(set, path, {}, threads, job);
       return;
     case MarkerFormat::kTrc:
-      WriteTrc(set, path);
+      WriteTrc(set, path, {}, threads, job);
       return;
     case MarkerFormat::kCsv:
-      WriteMarkerCsv(set, path);
+      WriteMarkerCsv(set, path, {}, threads, job);
       return;
   }
 }

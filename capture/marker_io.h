@@ -4,6 +4,7 @@
 #include <filesystem>
 
 #include "capture/marker_set.h"
+#include "core/job.h"
 
 namespace facework {
 
@@ -14,9 +15,12 @@ namespace facework {
 MarkerSet ReadMarkers(const std::filesystem::path& path);
 
 // Writes a marker file in the format named by its extension (.c3d, .trc or
-// .csv, case ignored), with that writer's default options, atomically.
-// Throws facework::Error naming the file for any other extension.
-void WriteMarkers(const MarkerSet& set, const std::filesystem::path& path);
+// .csv, case ignored), with that writer's default options, atomically, the
+// frames formatted on `threads` threads (progress one unit a frame,
+// cancellable). Throws facework::Error naming the file for any other
+// extension.
+void WriteMarkers(const MarkerSet& set, const std::filesystem::path& path, int threads = 1,
+                  JobControl& job = NullJob());
 
 }  // namespace facework
 

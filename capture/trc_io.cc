@@ -13,6 +13,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/parallel.h"
 #include "core/strings.h"
 
 namespace facework {
@@ -210,7 +211,8 @@ MarkerSet ParseTrc(std::string_view text, const fs::path& path) {
   return set;
 }
 
-void WriteTrc(const MarkerSet& set, const fs::path& path, const TrcWriteOptions& options) {
+void WriteTrc(const MarkerSet& set, const fs::path& path, const TrcWriteOptions& options, int threads,
+              JobControl& job) {
   options.Check();
   set.Check();
   for (const std::string& label : set.labels) {
@@ -231,19 +233,24 @@ void WriteTrc(const MarkerSet& set, const fs::path& path, const TrcWriteOptions&
   out << "\n\t";
   for (int m = 1; m <= set.num_markers(); ++m) out << "\tX" << m << "\tY" << m << "\tZ" << m;
   out << "\n\n";
-  for (int64_t f = 0; f < set.num_frames(); ++f) {
-    out << set.first_frame + f << "\t" << FormatDouble(tb.SecondsAt(static_cast<double>(f)));
-    for (int m = 0; m < set.num_markers(); ++m) {
-      if (!set.IsValid(f, m) || (set.IsFilled(f, m) && !options.write_filled)) {
-        out << "\t\t\t";
-        continue;
-      }
-      const Eigen::Vector3d position = set.Position(f, m);
-      for (int a = 0; a < 3; ++a) out << "\t" << FormatDouble(position[a] * units_per_metre);
-    }
-    out << "\n";
-  }
-  WriteFileAtomically(path, out.str());
+  std::string text = out.str();
+  job.Begin(StrCat("writing ", path.filename().string()), set.num_frames());
+  AppendInParallel(
+      set.num_frames(), threads, job,
+      [&](int64_t f, std::string* row) {
+        *row += StrCat(set.first_frame + f, "\t", FormatDouble(tb.SecondsAt(static_cast<double>(f))));
+        for (int m = 0; m < set.num_markers(); ++m) {
+          if (!set.IsValid(f, m) || (set.IsFilled(f, m) && !options.write_filled)) {
+            *row += "\t\t\t";
+            continue;
+          }
+          const Eigen::Vector3d position = set.Position(f, m);
+          for (int a = 0; a < 3; ++a) *row += "\t" + FormatDouble(position[a] * units_per_metre);
+        }
+        *row += '\n';
+      },
+      &text);
+  WriteFileAtomically(path, text);
 }
 
 }  // namespace facework

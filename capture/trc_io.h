@@ -6,6 +6,7 @@
 #include <string_view>
 
 #include "capture/marker_set.h"
+#include "core/job.h"
 
 namespace facework {
 
@@ -61,7 +62,10 @@ MarkerSet ParseTrc(std::string_view text, const std::filesystem::path& path);
 // the same double (in mm that is the metre value x 1000, so a round trip is
 // exact to about 1e-16 relative). Throws facework::Error if a label holds a
 // tab or a line break; facework::InternalError if the set fails Check().
-void WriteTrc(const MarkerSet& set, const std::filesystem::path& path, const TrcWriteOptions& options = {});
+// The frames are formatted on `threads` threads (the same bytes for any
+// count); progress one unit a frame, cancellable (then no file is written).
+void WriteTrc(const MarkerSet& set, const std::filesystem::path& path, const TrcWriteOptions& options = {},
+              int threads = 1, JobControl& job = NullJob());
 
 }  // namespace facework
 

@@ -181,7 +181,9 @@ void RunExport(const CommonOptions& options, const ExportFlags& flags) {
     // TRC cannot mark filled samples (see TrcWriteOptions).
     TrcWriteOptions trc;
     trc.write_filled = flags.trc_filled;
-    WriteTrc(set, path, trc);
+    StepJob step(options);
+    WriteTrc(set, path, trc, options.threads, step.job());
+    step.Finish();
     if (filled > 0) {
       note = flags.trc_filled ? StrCat("; warning: ", filled,
                                        " gap-filled samples written as plain values (TRC cannot mark them; "
@@ -192,7 +194,9 @@ void RunExport(const CommonOptions& options, const ExportFlags& flags) {
     }
   } else {
     if (flags.trc_filled) throw Error("export: --trc-filled applies to --format trc only");
-    WriteMarkers(set, path);
+    StepJob step(options);
+    WriteMarkers(set, path, options.threads, step.job());
+    step.Finish();
     if (filled > 0) note = StrCat("; ", filled, " gap-filled samples marked as such");
   }
   Say(options,

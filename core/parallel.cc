@@ -58,4 +58,22 @@ void ParallelFor(int64_t begin, int64_t end, int num_threads,
   if (failure) std::rethrow_exception(failure);
 }
 
+void AppendInParallel(int64_t count, int num_threads, JobControl& job,
+                      const std::function<void(int64_t, std::string*)>& format, std::string* out, int64_t chunk) {
+  if (count <= 0) return;
+  chunk = std::max<int64_t>(chunk, 1);
+  const int64_t chunks = (count + chunk - 1) / chunk;
+  std::vector<std::string> parts(static_cast<size_t>(chunks));
+  ParallelFor(0, chunks, num_threads, [&](int64_t k) {
+    job.ThrowIfCancelled();
+    const int64_t end = std::min(count, (k + 1) * chunk);
+    for (int64_t i = k * chunk; i < end; ++i) format(i, &parts[static_cast<size_t>(k)]);
+    job.Advance(end - k * chunk);
+  });
+  size_t total = out->size();
+  for (const std::string& part : parts) total += part.size();
+  out->reserve(total);
+  for (const std::string& part : parts) out->append(part);
+}
+
 }  // namespace facework

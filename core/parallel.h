@@ -3,6 +3,9 @@
 
 #include <cstdint>
 #include <functional>
+#include <string>
+
+#include "core/job.h"
 
 namespace facework {
 
@@ -19,6 +22,15 @@ int ResolveNumThreads(int requested);
 // for a given input.
 void ParallelFor(int64_t begin, int64_t end, int num_threads,
                  const std::function<void(int64_t)>& fn);
+
+// Items [0, count) formatted by format(i, &text), which appends item i's
+// text (or bytes), on up to num_threads threads in chunks of `chunk` items,
+// and appended to *out in item order: the same bytes for any thread count.
+// Progress: `job` advances by each chunk's items as it is done (the caller
+// calls Begin); cancellable, then *out is unchanged.
+void AppendInParallel(int64_t count, int num_threads, JobControl& job,
+                      const std::function<void(int64_t, std::string*)>& format, std::string* out,
+                      int64_t chunk = 256);
 
 }  // namespace facework
 

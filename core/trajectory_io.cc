@@ -9,6 +9,7 @@
 #include "core/atomic_file.h"
 #include "core/byte_io.h"
 #include "core/error.h"
+#include "core/parallel.h"
 #include "core/strings.h"
 
 namespace facework {
@@ -45,26 +46,28 @@ double ParseHeaderField(const std::string& line, const std::string& key, const f
 
 }  // namespace
 
-void WriteTrajectoryCsv(const Trajectory& trajectory, const fs::path& path) {
-  std::ostringstream out;
+void WriteTrajectoryCsv(const Trajectory& trajectory, const fs::path& path, int threads, JobControl& job) {
   const TimeBase& tb = trajectory.time_base();
-  out << kCsvComment << " rate_hz=" << FormatDouble(tb.rate_hz())
-      << " offset_s=" << FormatDouble(tb.offset_s()) << "\n";
-  out << "time_s";
-  for (const std::string& name : trajectory.channel_names()) out << "," << name;
-  out << "\n";
-  for (int64_t t = 0; t < trajectory.num_frames(); ++t) {
-    out << FormatDouble(tb.SecondsAt(static_cast<double>(t)));
-    for (int c = 0; c < trajectory.num_channels(); ++c) {
-      out << ",";
-      if (trajectory.IsValid(t, c)) {
-        out << FormatDouble(trajectory.value(t, c));
-        if (trajectory.IsFilled(t, c)) out << "f";
-      }
-    }
-    out << "\n";
-  }
-  WriteFileAtomically(path, out.str());
+  std::string out = StrCat(kCsvComment, " rate_hz=", FormatDouble(tb.rate_hz()),
+                           " offset_s=", FormatDouble(tb.offset_s()), "\ntime_s");
+  for (const std::string& name : trajectory.channel_names()) out += "," + name;
+  out += "\n";
+  job.Begin(StrCat("writing ", path.filename().string()), trajectory.num_frames());
+  AppendInParallel(
+      trajectory.num_frames(), threads, job,
+      [&](int64_t t, std::string* row) {
+        *row += FormatDouble(tb.SecondsAt(static_cast<double>(t)));
+        for (int c = 0; c < trajectory.num_channels(); ++c) {
+          *row += ',';
+          if (trajectory.IsValid(t, c)) {
+            *row += FormatDouble(trajectory.value(t, c));
+            if (trajectory.IsFilled(t, c)) *row += 'f';
+          }
+        }
+        *row += '\n';
+      },
+      &out);
+  WriteFileAtomically(path, out);
 }
 
 Trajectory ReadTrajectoryCsv(const fs::path& path) { return ParseTrajectoryCsv(ReadFile(path), path); }

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <string>
 
+#include "core/job.h"
 #include "core/trajectory.h"
 
 namespace facework {
@@ -14,7 +15,10 @@ namespace facework {
 // with the shortest representation that reads back exactly. The rate and
 // offset are stored in a first comment line "# facework trajectory rate_hz=..
 // offset_s=..", so a spreadsheet still opens the file.
-void WriteTrajectoryCsv(const Trajectory& trajectory, const std::filesystem::path& path);
+// The rows are formatted on `threads` threads (the same bytes for any
+// count); progress one unit a frame, cancellable (then no file is written).
+void WriteTrajectoryCsv(const Trajectory& trajectory, const std::filesystem::path& path, int threads = 1,
+                        JobControl& job = NullJob());
 Trajectory ReadTrajectoryCsv(const std::filesystem::path& path);
 // The same on a file's text already in memory; messages name `path`.
 Trajectory ParseTrajectoryCsv(const std::string& text, const std::filesystem::path& path);

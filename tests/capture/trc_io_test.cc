@@ -249,5 +249,39 @@ TEST(MarkerIo, DispatchOnExtension) {
   fs::remove_all(dir);
 }
 
+// The writers format the frames on several threads: the same bytes as on one,
+// progress to the last frame, and no file when cancelled.
+TEST(MarkerIo, SameBytesOnAnyThreadCount) {
+  MarkerSet set = MakeMarkerSet({"a", "b", "c"}, TimeBase(100.0), 700);  // not a whole number of chunks
+  for (int64_t f = 0; f < set.num_frames(); ++f) {
+    for (int m = 0; m < 3; ++m) {
+      if ((f + m) % 11 == 0) continue;  // a gap
+      const Eigen::Vector3d p(0.01 * m + 1e-5 * f, 0.02 * std::sin(0.01 * f), 0.5 + 1e-6 * f * m);
+      if ((f + m) % 13 == 0) {
+        set.SetFilled(f, m, p);
+      } else {
+        set.SetMeasured(f, m, p, 1e-4, 0b101u, 0.1);
+      }
+    }
+  }
+  const fs::path dir = TempDir();
+  for (const char* name : {"t.c3d", "t.trc", "t.csv"}) {
+    SCOPED_TRACE(name);
+    WriteMarkers(set, dir / name, 1);
+    const std::string one = ReadFile(dir / name);
+    int64_t done = 0;
+    JobControl job([&](const JobProgress& p) { done = p.done; });
+    WriteMarkers(set, dir / name, 3, job);
+    EXPECT_EQ(ReadFile(dir / name), one);
+    EXPECT_EQ(done, set.num_frames());
+    fs::remove(dir / name);
+    JobControl cancelled;
+    cancelled.RequestCancel();
+    EXPECT_THROW(WriteMarkers(set, dir / name, 2, cancelled), Cancelled);
+    EXPECT_FALSE(fs::exists(dir / name));
+  }
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace facework

@@ -83,6 +83,41 @@ TEST(JobControl, CancelStopsParallelWork) {
   EXPECT_LT(done.load(), 100000);
 }
 
+TEST(AppendInParallel, SameTextForAnyThreadCountAndChunk) {
+  const auto format = [](int64_t i, std::string* out) { *out += std::to_string(i * i) + (i % 7 ? "," : "\n"); };
+  std::string expected = "head:";
+  for (int64_t i = 0; i < 1000; ++i) format(i, &expected);
+  for (const int threads : {1, 2, 5}) {
+    for (const int64_t chunk : {1, 7, 256, 1000, 5000}) {
+      std::vector<int64_t> done;
+      JobControl job([&](const JobProgress& p) { done.push_back(p.done); });
+      job.Begin("formatting", 1000);
+      std::string text = "head:";
+      AppendInParallel(1000, threads, job, format, &text, chunk);
+      EXPECT_EQ(text, expected) << threads << " threads, chunks of " << chunk;
+      ASSERT_FALSE(done.empty());
+      EXPECT_EQ(done.back(), 1000);
+    }
+  }
+  std::string none = "x";
+  AppendInParallel(0, 2, NullJob(), format, &none);
+  EXPECT_EQ(none, "x");
+}
+
+TEST(AppendInParallel, CancelledLeavesTheTextAsItWas) {
+  JobControl job;
+  std::string text = "kept";
+  EXPECT_THROW(AppendInParallel(
+                   100000, 2, job,
+                   [&](int64_t i, std::string* out) {
+                     if (i == 300) job.RequestCancel();
+                     *out += 'a';
+                   },
+                   &text, 16),
+               Cancelled);
+  EXPECT_EQ(text, "kept");
+}
+
 TEST(Check, ThrowsInternalError) {
   EXPECT_THROW(FACEWORK_CHECK(1 + 1 == 3), InternalError);
   try {
