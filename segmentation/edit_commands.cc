@@ -340,46 +340,4 @@ bool MoveLinkedBoundary::MergeWith(const TierEdit& next) {
   return true;
 }
 
-// ------------------------------------------------------------------- UndoStack
-
-UndoStack::UndoStack(TierDocument* doc) : doc_(doc) { FACEWORK_CHECK(doc != nullptr); }
-
-void UndoStack::Push(std::unique_ptr<TierEdit> edit) {
-  FACEWORK_CHECK(edit != nullptr);
-  edit->Apply(doc_);  // throws with the document unchanged
-  commands_.resize(index_);
-  if (clean_index_ && *clean_index_ > index_) clean_index_.reset();
-  const bool top_is_clean = clean_index_ && *clean_index_ == index_;
-  if (index_ > 0 && !top_is_clean && edit->MergeId() >= 0 && commands_.back()->MergeId() == edit->MergeId() &&
-      commands_.back()->MergeWith(*edit)) {
-    return;
-  }
-  commands_.push_back(std::move(edit));
-  ++index_;
-}
-
-void UndoStack::Undo() {
-  if (!CanUndo()) return;
-  commands_[index_ - 1]->Undo(doc_);
-  --index_;
-}
-
-void UndoStack::Redo() {
-  if (!CanRedo()) return;
-  commands_[index_]->Apply(doc_);
-  ++index_;
-}
-
-std::string UndoStack::UndoText() const { return CanUndo() ? commands_[index_ - 1]->Text() : std::string(); }
-
-std::string UndoStack::RedoText() const { return CanRedo() ? commands_[index_]->Text() : std::string(); }
-
-void UndoStack::SetClean() { clean_index_ = index_; }
-
-void UndoStack::Clear() {
-  commands_.clear();
-  index_ = 0;
-  clean_index_ = 0;
-}
-
 }  // namespace facework

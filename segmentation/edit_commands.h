@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "core/time_base.h"
+#include "core/undo_history.h"
 #include "segmentation/tier.h"
 
 namespace facework {
@@ -227,52 +228,8 @@ class MoveLinkedBoundary : public TierEdit {
   std::vector<std::pair<size_t, IntervalTier>> before_;
 };
 
-// A linear history of edits on one document, like QUndoStack: Push() applies
-// a command and records it; Undo()/Redo() walk the history; pushing after an
-// undo discards the undone commands. A clean index marks the state last
-// saved, so that a GUI can show "modified".
-class UndoStack {
- public:
-  // The stack edits *doc, which must outlive it.
-  explicit UndoStack(TierDocument* doc);
-
-  // Applies edit to the document and records it, merging it into the
-  // previous command when both have the same MergeId() >= 0, the previous
-  // command is not the clean state, and MergeWith() accepts. If Apply()
-  // throws, the error propagates, the document and the stack are unchanged.
-  void Push(std::unique_ptr<TierEdit> edit);
-
-  bool CanUndo() const { return index_ > 0; }
-  bool CanRedo() const { return index_ < commands_.size(); }
-  // Reverts / re-applies one command; no-ops when there is nothing to undo /
-  // redo. Redo() may throw facework::Error only if the document was changed
-  // behind the stack's back.
-  void Undo();
-  void Redo();
-
-  // Texts of the command Undo() / Redo() would act on; empty if none.
-  std::string UndoText() const;
-  std::string RedoText() const;
-
-  // Number of recorded commands, and how many of them are applied.
-  size_t count() const { return commands_.size(); }
-  size_t index() const { return index_; }
-
-  // Marks the current state as saved; IsClean() is true while the history is
-  // back at it. A clean state discarded by a push can never be reached again.
-  void SetClean();
-  bool IsClean() const { return clean_index_ && *clean_index_ == index_; }
-
-  // Forgets every command (the document keeps its current state, which
-  // becomes the clean state).
-  void Clear();
-
- private:
-  TierDocument* doc_;
-  std::vector<std::unique_ptr<TierEdit>> commands_;
-  size_t index_ = 0;
-  std::optional<size_t> clean_index_ = 0;
-};
+// The undo history of a TierDocument (core/undo_history.h).
+using UndoStack = UndoHistory<TierDocument, TierEdit>;
 
 }  // namespace facework
 
