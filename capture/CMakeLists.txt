@@ -19,6 +19,7 @@ facework_add_library(capture
     session.cc
     session_tracking.cc
     subpixel_phase.cc
+    track_edits.cc
     trc_io.cc
     triangulation.cc
   PUBLIC_DEPS

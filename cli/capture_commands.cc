@@ -4,6 +4,10 @@
 #include <cmath>
 #include <filesystem>
 #include <memory>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "capture/calibration_io.h"
 #include "capture/detection_io.h"
@@ -12,10 +16,12 @@
 #include "capture/marker_set.h"
 #include "capture/session.h"
 #include "capture/session_tracking.h"
+#include "capture/track_edits.h"
 #include "capture/trc_io.h"
 #include "cli/command.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/json_reader.h"
 #include "core/quantile.h"
 #include "core/strings.h"
 
@@ -23,6 +29,9 @@ namespace fs = std::filesystem;
 
 namespace facework {
 namespace {
+
+// The list of hand corrections beside the tracks they were made on.
+constexpr const char* kTrackEditsFile = "edits.json";
 
 double Rounded(double x, int digits) {
   const double scale = std::pow(10.0, digits);
@@ -53,6 +62,13 @@ void RunTrack(const CommonOptions& options, const TrackFlags& flags) {
   track.truncate_to_shortest = flags.truncate;
   track.subpixel_phase.enabled = !flags.no_phase_correction;
   const fs::path folder = OutputDir(options, session) / "tracks";
+  // Hand corrections are the user's work: tracking again would lose them.
+  const fs::path edits = folder / kTrackEditsFile;
+  if (fs::exists(edits) && !flags.discard_edits) {
+    throw Error(StrCat(edits.string(), ": the tracks carry hand corrections (`facework fix-tracks`) that tracking "
+                                       "again would lose; expected `facework track --discard-edits` to track anyway "
+                                       "(the list is kept as edits.discarded.json)"));
+  }
   // The unlabelled detections too, for model-based tracking (`facework analyze`).
   std::vector<std::unique_ptr<DetectionWriter>> writers;
   for (const SessionCamera& c : session.cameras) {
@@ -71,6 +87,7 @@ void RunTrack(const CommonOptions& options, const TrackFlags& flags) {
     writers[c]->Close([&](const BeadDetection& d) { return tracks.CorrectedCentre(static_cast<int>(c), d); });
   }
   WriteSessionTracks(session, tracks, folder);
+  if (fs::exists(edits)) fs::rename(edits, folder / "edits.discarded.json");
   int64_t ambiguous = 0;
   for (const TrackingEvent& e : tracks.events) ambiguous += e.kind == TrackingEvent::Kind::kAmbiguous;
   double phase_px = 0;
@@ -87,6 +104,55 @@ void RunTrack(const CommonOptions& options, const TrackFlags& flags) {
              tracks.first_labelled_frame, "; ", ambiguous, " likely swaps and ", tracks.events.size() - ambiguous,
              " rejected views reported; sub-pixel phase bias removed for ", corrected, " of ", tables,
              " camera colours (up to ", Fixed(phase_px, 3), " px) -> ", folder.string()));
+}
+
+struct FixTracksFlags {
+  std::vector<std::string> swaps;    // --swap CAM:BEAD_A:BEAD_B:FIRST-LAST
+  std::vector<std::string> removes;  // --remove CAM:BEAD:FIRST-LAST
+};
+
+// Hand corrections of the 2-D labelling (capture/track_edits.h): the swaps,
+// then the removals, each checked before anything is written, then the
+// tracks and the list of every correction so far (derived/tracks/edits.json:
+// format "facework-track-edits", version 1, "edits": [{"kind", "edit"}]).
+void RunFixTracks(const CommonOptions& options, const FixTracksFlags& flags) {
+  const Session session = LoadSession(options.session);
+  const fs::path folder = OutputDir(options, session) / "tracks";
+  if (flags.swaps.empty() && flags.removes.empty()) {
+    throw Error("fix-tracks: no correction; expected --swap CAM:BEAD_A:BEAD_B:FIRST-LAST or --remove "
+                "CAM:BEAD:FIRST-LAST");
+  }
+  std::vector<std::pair<std::string, std::unique_ptr<TrackEdit>>> edits;
+  for (const std::string& spec : flags.swaps) edits.emplace_back("swap", ParseSwapSpec(spec));
+  for (const std::string& spec : flags.removes) edits.emplace_back("remove", ParseRemoveSpec(spec));
+  TrackDocument doc = ReadTrackDocument(session, folder);
+  TrackUndoStack history(&doc);
+  std::vector<std::string> done;
+  for (auto& [kind, edit] : edits) {
+    const std::string spec = edit->Spec(), text = edit->Text();
+    try {
+      history.Push(std::move(edit));
+    } catch (const Error& e) {
+      throw Error(StrCat("fix-tracks: --", kind, " ", spec, ": ", e.what(), "; nothing was written"));
+    }
+    done.push_back(text);
+  }
+  const fs::path log_path = folder / kTrackEditsFile;
+  nlohmann::json log = {{"format", "facework-track-edits"}, {"format_version", 1}, {"edits", nlohmann::json::array()}};
+  if (fs::exists(log_path)) {
+    const nlohmann::json old = JsonValue::ParseFile(log_path);
+    const JsonValue list = JsonValue(old, log_path.string(), "").Member("edits");
+    list.ArraySize();  // an array, or the error names the file and place
+    log["edits"] = list.raw();
+  }
+  const std::vector<const TrackEdit*> applied = history.Applied();
+  for (size_t i = 0; i < applied.size(); ++i) {
+    log["edits"].push_back({{"kind", edits[i].first}, {"edit", applied[i]->Spec()}});
+  }
+  WriteTrackDocument(doc, folder);
+  WriteFileAtomically(log_path, log.dump(2) + "\n");
+  Say(options, StrCat("fix-tracks: ", Join(done, "; "), " -> ", folder.string(),
+                      "; run `facework triangulate` and the steps after it again"));
 }
 
 void RunTriangulate(const CommonOptions& options) {
@@ -284,7 +350,19 @@ void AddCaptureCommands(CLI::App* app) {
                     "Cameras of different lengths: track only the frames they all have");
     track->add_flag("--no-phase-correction", flags->no_phase_correction,
                     "Keep the bead centres' sub-pixel phase bias (derived/tracks/subpixel_phase.json)");
+    track->add_flag("--discard-edits", flags->discard_edits,
+                    "Track again over tracks corrected by hand (fix-tracks); their list becomes edits.discarded.json");
     track->callback([options, flags]() { RunTrack(*options, *flags); });
+  }
+  {
+    auto options = std::make_shared<CommonOptions>();
+    auto flags = std::make_shared<FixTracksFlags>();
+    CLI::App* fix = app->add_subcommand(
+        "fix-tracks", "Correct the 2-D labelling by hand: swap two beads' labels or remove one over frames");
+    AddCommonOptions(fix, options.get(), true);
+    fix->add_option("--swap", flags->swaps, "CAM:BEAD_A:BEAD_B:FIRST-LAST (frames, inclusive); repeatable");
+    fix->add_option("--remove", flags->removes, "CAM:BEAD:FIRST-LAST, applied after the swaps; repeatable");
+    fix->callback([options, flags]() { RunFixTracks(*options, *flags); });
   }
   {
     auto options = std::make_shared<CommonOptions>();

@@ -65,6 +65,7 @@ struct TrackFlags {
   bool roi = false;                  // --roi
   bool truncate = false;             // --truncate-to-shortest
   bool no_phase_correction = false;  // --no-phase-correction
+  bool discard_edits = false;        // --discard-edits: track again over hand corrections
 };
 void RunTrack(const CommonOptions& options, const TrackFlags& flags);
 void RunTriangulate(const CommonOptions& options);

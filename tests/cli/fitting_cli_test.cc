@@ -225,6 +225,51 @@ TEST_F(FittingCli, RunGivesArticulationAndMeshes) {
   EXPECT_EQ(phase_offsets(), 0u);
   tracks_in_detections();
 
+  // fix-tracks: a swap and a removal by hand, listed in edits.json; a bad
+  // one writes nothing; tracking again needs --discard-edits.
+  const fs::path cam1 = derived / "tracks" / "cam1.ftraj";
+  const Trajectory tracked = ReadTrajectory(cam1);
+  const std::string session_flag = " --session " + dir_->string();
+  const RunResult fixed =
+      RunFacework("fix-tracks --swap cam1:b001:b002:3-8 --remove cam1:b003:0-4" + session_flag);
+  ASSERT_EQ(fixed.status, 0) << fixed.out;
+  EXPECT_NE(fixed.out.find("Swap b001 and b002 in cam1, frames 3-8; Remove b003 from cam1, frames 0-4"),
+            std::string::npos)
+      << fixed.out;
+  const Trajectory edited = ReadTrajectory(cam1);
+  const int u1 = tracked.ChannelIndex("b001.u"), u2 = tracked.ChannelIndex("b002.u"),
+            u3 = tracked.ChannelIndex("b003.u");
+  for (int64_t f = 0; f < 12; ++f) {
+    const bool swapped = f >= 3 && f <= 8;
+    EXPECT_EQ(edited.IsValid(f, u1), tracked.IsValid(f, swapped ? u2 : u1)) << f;
+    if (edited.IsValid(f, u1)) {
+      EXPECT_EQ(edited.value(f, u1), tracked.value(f, swapped ? u2 : u1)) << f;
+    }
+    EXPECT_EQ(edited.IsValid(f, u3), f > 4 && tracked.IsValid(f, u3)) << f;
+  }
+  const nlohmann::json log = nlohmann::json::parse(std::ifstream(derived / "tracks" / "edits.json"));
+  ASSERT_EQ(log.at("edits").size(), 2u);
+  EXPECT_EQ(log["edits"][0].at("edit"), "cam1:b001:b002:3-8");
+  EXPECT_EQ(log["edits"][1].at("kind"), "remove");
+  const RunResult bad_edit =
+      RunFacework("fix-tracks --swap cam1:b001:b002:0-2 --remove cam7:b001:0-1" + session_flag);
+  EXPECT_EQ(bad_edit.status, 1);
+  EXPECT_NE(bad_edit.out.find("--remove cam7:b001:0-1: no camera \"cam7\""), std::string::npos) << bad_edit.out;
+  EXPECT_EQ(ReadTrajectory(cam1), edited);  // nothing written
+  const RunResult malformed = RunFacework("fix-tracks --swap cam1:b001:3-8" + session_flag);
+  EXPECT_EQ(malformed.status, 1);
+  EXPECT_NE(malformed.out.find("expected CAMERA:BEAD_A:BEAD_B:FIRST-LAST"), std::string::npos) << malformed.out;
+  const RunResult over_edits = RunFacework("track --quiet" + session_flag);
+  EXPECT_EQ(over_edits.status, 1);
+  EXPECT_NE(over_edits.out.find("edits.json: the tracks carry hand corrections"), std::string::npos)
+      << over_edits.out;
+  EXPECT_EQ(ReadTrajectory(cam1), edited);
+  const RunResult again = RunFacework("track --quiet --discard-edits --no-phase-correction" + session_flag);
+  ASSERT_EQ(again.status, 0) << again.out;
+  EXPECT_EQ(ReadTrajectory(cam1), tracked);
+  EXPECT_FALSE(fs::exists(derived / "tracks" / "edits.json"));
+  EXPECT_TRUE(fs::exists(derived / "tracks" / "edits.discarded.json"));
+
   // fit --mesh: another generic mesh (CANDIDE-3's .wfm, when ../shared has
   // it), or a malformed OBJ named with its line.
   const fs::path candide = fs::path(FACEWORK_SHARED_DATA_DIR) / "face" / "candide3.wfm";
