@@ -14,6 +14,18 @@ echo "== facework demo: outputs in $OUT"
 # Markers from another system enter at the 3-D beads: the exported C3D,
 # imported back into a folder of its own.
 "$FACEWORK" import --session "$OUT/session" --out "$OUT/session/derived_imported" "$OUT/session/derived/beads.c3d"
+# A hand correction, on a copy of the tracks: the first likely swap the
+# tracker reported, swapped over the 10 frames from there, then triangulated.
+# (Only to show the commands: whether a reported swap is real is for the user
+# to judge, in the camera views.)
+FIXED="$OUT/session/derived_fixed"
+rm -rf "$FIXED" && mkdir -p "$FIXED"
+cp -r "$OUT/session/derived/tracks" "$OUT/session/derived/calibration.json" "$FIXED/"
+IFS=, read -r _ FRAME CAMERA BEAD RIVAL < <(grep -m1 '^ambiguous,' "$FIXED/tracks/events.csv" || true)
+if [[ -n "${RIVAL:-}" ]]; then
+  "$FACEWORK" fix-tracks --session "$OUT/session" --out "$FIXED" --swap "$CAMERA:$BEAD:$RIVAL:$FRAME-$((FRAME + 9))"
+  "$FACEWORK" triangulate --session "$OUT/session" --out "$FIXED"
+fi
 # The HMM stage on the corpus: the phasing loop, then synthesis evaluated,
 # with plain MLPG and with global variance.
 "$FACEWORK" phase "$OUT/corpus" --models "$OUT/corpus/models"
@@ -32,4 +44,5 @@ cat <<SUMMARY
      calibration, 2-D tracks, 3-D beads: calibration.json tracks/ beads_3d*.ftraj beads.c3d
      head pose, fitted mesh, model:      head_pose.ftraj face_fitted.obj model.json
      articulation (model-based):         articulation/<utterance>.csv, mesh/frame_*.obj
+   a hand correction of the tracks, on a copy: $OUT/session/derived_fixed/ (tracks/edits.json)
 SUMMARY
