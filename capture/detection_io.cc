@@ -120,18 +120,16 @@ void ReadAt(int fd, const fs::path& path, uint64_t offset, size_t size, char* ou
 DetectionFile::DetectionFile(const fs::path& path) : path_(path) {
   fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd_ < 0) throw Error(StrCat(path.string(), ": cannot read (", std::strerror(errno), ")"));
-  struct stat info;
-  if (::fstat(fd_, &info) != 0) throw Error(StrCat(path.string(), ": cannot read its size"));
-  const uint64_t size = static_cast<uint64_t>(info.st_size);
-  char header[kHeaderBytes];
-  if (size < kHeaderBytes || (ReadAt(fd_, path, 0, kHeaderBytes, header, "the header", 0),
-                              std::memcmp(header, kMagic, sizeof(kMagic)) != 0)) {
-    ::close(fd_);
-    fd_ = -1;
-    throw Error(StrCat(path.string(), ": byte 0: not a facework detection file (expected \"FWDET\" version 1)"));
-  }
-  num_colours_ = static_cast<int>(Get<uint32_t>(header + sizeof(kMagic)));
   try {
+    struct stat info;
+    if (::fstat(fd_, &info) != 0) throw Error(StrCat(path.string(), ": cannot read its size"));
+    const uint64_t size = static_cast<uint64_t>(info.st_size);
+    char header[kHeaderBytes];
+    if (size < kHeaderBytes || (ReadAt(fd_, path, 0, kHeaderBytes, header, "the header", 0),
+                                std::memcmp(header, kMagic, sizeof(kMagic)) != 0)) {
+      throw Error(StrCat(path.string(), ": byte 0: not a facework detection file (expected \"FWDET\" version 1)"));
+    }
+    num_colours_ = static_cast<int>(Get<uint32_t>(header + sizeof(kMagic)));
     for (uint64_t at = kHeaderBytes; at < size;) {
       char head[12];
       const bool whole_index = at + 8 <= size;

@@ -1,5 +1,6 @@
 #include "capture/media_reader.h"
 
+#include <deque>
 #include <mutex>
 #include <utility>
 #include <vector>
@@ -32,13 +33,16 @@ bool EndsComplete(const std::string& bytes) {
 }
 
 // A cv::Mat allocator that keeps freed buffers for the next allocation of
-// the same size (at most kKeptBuffers of them; thread-safe). Decoding into a
-// released Mat with this allocator reuses its buffer and still shows a failed
-// decode as an empty Mat (cv::imdecode leaves a non-empty destination as it
-// was when it cannot read the header).
+// the same size (thread-safe). Decoding into a released Mat with this
+// allocator reuses its buffer and still shows a failed decode as an empty Mat
+// (cv::imdecode leaves a non-empty destination as it was when it cannot read
+// the header). A reader releases a frame's buffer just before it decodes the
+// next into it, so a few buffers per thread are enough: at most kKeptBuffers
+// and kKeptBytes are kept (after tracking, the rest are freed).
 class RecyclingAllocator final : public cv::MatAllocator {
  public:
-  static constexpr size_t kKeptBuffers = 256;
+  static constexpr size_t kKeptBuffers = 32;
+  static constexpr size_t kKeptBytes = size_t{64} << 20;
 
   cv::UMatData* allocate(int dims, const int* sizes, int type, void* data0, size_t* step, cv::AccessFlag flags,
                          cv::UMatUsageFlags usage) const override {
@@ -54,6 +58,7 @@ class RecyclingAllocator final : public cv::MatAllocator {
       for (size_t i = kept_.size(); i-- > 0;) {
         if (kept_[i].first == total) {
           buffer = kept_[i].second;
+          kept_bytes_ -= total;
           kept_.erase(kept_.begin() + static_cast<std::ptrdiff_t>(i));
           break;
         }
@@ -66,22 +71,29 @@ class RecyclingAllocator final : public cv::MatAllocator {
     return u;
   }
   bool allocate(cv::UMatData* u, cv::AccessFlag, cv::UMatUsageFlags) const override { return u != nullptr; }
+  // The buffer freed last is the next one handed out (it is still in the
+  // cache); beyond the limits the oldest kept buffer is freed instead.
   void deallocate(cv::UMatData* u) const override {
     if (u == nullptr) return;
+    std::vector<void*> evicted;
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      if (kept_.size() < kKeptBuffers) {
-        kept_.emplace_back(u->size, u->origdata);
-        u->origdata = nullptr;
+      kept_.emplace_back(u->size, u->origdata);
+      kept_bytes_ += u->size;
+      while (kept_.size() > kKeptBuffers || kept_bytes_ > kKeptBytes) {
+        evicted.push_back(kept_.front().second);
+        kept_bytes_ -= kept_.front().first;
+        kept_.pop_front();
       }
     }
-    if (u->origdata != nullptr) cv::fastFree(u->origdata);
+    for (void* buffer : evicted) cv::fastFree(buffer);
     delete u;
   }
 
  private:
   mutable std::mutex mutex_;
-  mutable std::vector<std::pair<size_t, void*>> kept_;
+  mutable std::deque<std::pair<size_t, void*>> kept_;  // oldest first
+  mutable size_t kept_bytes_ = 0;
 };
 
 // Never destroyed: Mats may outlive static destruction.

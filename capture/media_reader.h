@@ -32,7 +32,7 @@ class FrameReader {
   cv::Mat Read(int64_t index);
   // The same into *frame, reusing its buffer when it has the frame's size:
   // a frame decoded into fresh memory costs a page fault every 4 KB, which
-  // made tracking a third slower (kept buffers: `facework track` 23 -> 14 s
+  // made tracking a third slower (kept buffers: `facework track` 23 -> 12 s
   // on a 2430-frame, 4-camera session, system time 9 -> 0.9 s).
   void Read(int64_t index, cv::Mat* frame);
 
