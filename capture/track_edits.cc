@@ -1,6 +1,7 @@
 #include "capture/track_edits.h"
 
 #include <charconv>
+#include <cmath>
 #include <utility>
 
 #include "capture/session_tracking.h"
@@ -184,6 +185,50 @@ std::string RemoveBeadSamples::Text() const {
 }
 
 std::string RemoveBeadSamples::Spec() const { return StrCat(camera_, ":", bead_, ":", RangeText(frames_)); }
+
+RestoreBeadSamples::RestoreBeadSamples(std::string camera, std::string bead, int64_t first, Trajectory::Matrix uvq)
+    : camera_(std::move(camera)), bead_(std::move(bead)), first_(first), uvq_(std::move(uvq)) {
+  FACEWORK_CHECK_EQ(uvq_.cols(), 3);
+  FACEWORK_CHECK_GT(uvq_.rows(), 0);
+}
+
+void RestoreBeadSamples::Apply(TrackDocument* doc) {
+  const int camera = doc->Camera(camera_);
+  const int bead = doc->Bead(bead_);
+  const FrameRange frames{first_, first_ + uvq_.rows() - 1};
+  CheckRange(*doc, camera, frames);
+  const Trajectory& t = doc->tracks[static_cast<size_t>(camera)];
+  const std::vector<int> channels = BeadChannels(bead);
+  for (int64_t f = frames.first; f <= frames.last; ++f) {
+    for (const int k : channels) {
+      if (t.IsValid(f, k)) {
+        throw Error(StrCat("restore: ", bead_, " in ", camera_, " has a sample at frame ", f,
+                           "; expected the gaps its removal left (the tracks changed since)"));
+      }
+    }
+  }
+  before_ = Save(*doc, camera, frames, channels);
+  Trajectory& out = doc->tracks[static_cast<size_t>(camera)];
+  for (int64_t r = 0; r < uvq_.rows(); ++r) {
+    for (int k = 0; k < 3; ++k) {
+      if (std::isfinite(uvq_(r, k))) out.Set(first_ + r, channels[static_cast<size_t>(k)], uvq_(r, k));
+    }
+  }
+}
+
+void RestoreBeadSamples::Undo(TrackDocument* doc) {
+  FACEWORK_CHECK_MSG(before_.has_value(), "Undo() without Apply()");
+  Restore(*before_, doc);
+  before_.reset();
+}
+
+std::string RestoreBeadSamples::Text() const {
+  return StrCat("Restore ", bead_, " in ", camera_, ", frames ", RangeText({first_, first_ + uvq_.rows() - 1}));
+}
+
+std::string RestoreBeadSamples::Spec() const {
+  return StrCat(camera_, ":", bead_, ":", RangeText({first_, first_ + uvq_.rows() - 1}));
+}
 
 std::unique_ptr<TrackEdit> ParseSwapSpec(const std::string& spec) {
   const std::vector<std::string> parts = Split(spec, ':');

@@ -98,10 +98,32 @@ class RemoveBeadSamples : public TrackEdit {
   void Undo(TrackDocument* doc) override;
   std::string Text() const override;
   std::string Spec() const override;
+  // After Apply(): the samples it removed (channels u, v, q of the bead over
+  // the range, gaps included), e.g. to log them for an undo in a later run.
+  const SavedSamples* removed() const { return before_ ? &*before_ : nullptr; }
 
  private:
   std::string camera_, bead_;
   FrameRange frames_;
+  std::optional<SavedSamples> before_;
+};
+
+// Puts back samples a RemoveBeadSamples took: per frame from `first`, the
+// bead's u, v, q (NaN: a gap), as measured samples (2-D tracks have no
+// gap-filled ones). Errors as SwapBeadLabels, and when a sample it would
+// write is not a gap (the tracks changed since).
+class RestoreBeadSamples : public TrackEdit {
+ public:
+  RestoreBeadSamples(std::string camera, std::string bead, int64_t first, Trajectory::Matrix uvq);
+  void Apply(TrackDocument* doc) override;
+  void Undo(TrackDocument* doc) override;
+  std::string Text() const override;
+  std::string Spec() const override;
+
+ private:
+  std::string camera_, bead_;
+  int64_t first_;
+  Trajectory::Matrix uvq_;
   std::optional<SavedSamples> before_;
 };
 

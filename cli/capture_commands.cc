@@ -2,6 +2,7 @@
 // beads, gap filling and marker files.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <filesystem>
 #include <memory>
 #include <utility>
@@ -109,7 +110,76 @@ void RunTrack(const CommonOptions& options, const TrackFlags& flags) {
 struct FixTracksFlags {
   std::vector<std::string> swaps;    // --swap CAM:BEAD_A:BEAD_B:FIRST-LAST
   std::vector<std::string> removes;  // --remove CAM:BEAD:FIRST-LAST
+  bool undo = false;                 // --undo: revert the last correction listed
 };
+
+// A removal's samples as edits.json keeps them: "first" and per frame u, v, q
+// (null for a gap).
+nlohmann::json RemovedJson(const SavedSamples& s) {
+  nlohmann::json out = {{"first", s.first}};
+  for (int k = 0; k < 3; ++k) {
+    nlohmann::json column = nlohmann::json::array();
+    for (int64_t r = 0; r < s.values.rows(); ++r) {
+      if (s.flags(r, k) & kSampleValid) {
+        column.push_back(s.values(r, k));
+      } else {
+        column.push_back(nullptr);
+      }
+    }
+    out[k == 0 ? "u" : k == 1 ? "v" : "q"] = column;
+  }
+  return out;
+}
+
+// The edit that reverts the last entry of edits.json.
+std::unique_ptr<TrackEdit> InverseOf(const JsonValue& entry) {
+  const std::string kind = entry.Member("kind").String(), spec = entry.Member("edit").String();
+  if (kind == "swap") return ParseSwapSpec(spec);  // a swap undoes itself
+  if (kind != "remove") entry.Member("kind").Fail("expected \"swap\" or \"remove\"");
+  const std::vector<std::string> parts = Split(spec, ':');
+  if (parts.size() != 3) entry.Member("edit").Fail("expected CAM:BEAD:FIRST-LAST");
+  const JsonValue removed = entry.Member("removed");
+  const int64_t first = removed.Member("first").IntegerInRange(0, std::numeric_limits<int32_t>::max());
+  const size_t rows = removed.Member("u").ArraySize();
+  Trajectory::Matrix uvq(static_cast<Eigen::Index>(rows), 3);
+  for (int k = 0; k < 3; ++k) {
+    const JsonValue column = removed.Member(k == 0 ? "u" : k == 1 ? "v" : "q");
+    if (column.ArraySize() != rows || rows == 0) column.Fail(StrCat("expected ", rows, " > 0 values, as \"u\""));
+    for (size_t r = 0; r < rows; ++r) {
+      const JsonValue value = column.Element(r);
+      uvq(static_cast<Eigen::Index>(r), k) =
+          value.raw().is_null() ? std::numeric_limits<double>::quiet_NaN() : value.Number();
+    }
+  }
+  return std::make_unique<RestoreBeadSamples>(parts[0], parts[1], first, std::move(uvq));
+}
+
+// --undo: reverts the last correction of edits.json and drops it from the
+// list (the file goes when the list is empty: the tracks are the tracker's).
+void UndoLastFix(const CommonOptions& options, const Session& session, const fs::path& folder) {
+  const fs::path log_path = folder / kTrackEditsFile;
+  if (!fs::exists(log_path)) throw Error(StrCat(log_path.string(), ": no hand corrections to undo"));
+  nlohmann::json log = JsonValue::ParseFile(log_path);
+  const JsonValue list = JsonValue(log, log_path.string(), "").Member("edits");
+  if (list.ArraySize() == 0) throw Error(StrCat(log_path.string(), ": no hand corrections to undo"));
+  std::unique_ptr<TrackEdit> inverse = InverseOf(list.Element(list.ArraySize() - 1));
+  TrackDocument doc = ReadTrackDocument(session, folder);
+  const std::string text = inverse->Text();
+  try {
+    inverse->Apply(&doc);
+  } catch (const Error& e) {
+    throw Error(StrCat("fix-tracks --undo: ", e.what(), "; nothing was written"));
+  }
+  log["edits"].erase(log["edits"].size() - 1);
+  WriteTrackDocument(doc, folder);
+  if (log["edits"].empty()) {
+    fs::remove(log_path);
+  } else {
+    WriteFileAtomically(log_path, log.dump(2) + "\n");
+  }
+  Say(options, StrCat("fix-tracks --undo: ", text, " -> ", folder.string(), "; ", log["edits"].size(),
+                      " correction(s) left; run `facework triangulate` and the steps after it again"));
+}
 
 // Hand corrections of the 2-D labelling (capture/track_edits.h): the swaps,
 // then the removals, each checked before anything is written, then the
@@ -118,9 +188,16 @@ struct FixTracksFlags {
 void RunFixTracks(const CommonOptions& options, const FixTracksFlags& flags) {
   const Session session = LoadSession(options.session);
   const fs::path folder = OutputDir(options, session) / "tracks";
+  if (flags.undo) {
+    if (!flags.swaps.empty() || !flags.removes.empty()) {
+      throw Error("fix-tracks: --undo reverts the last correction alone; expected no --swap or --remove with it");
+    }
+    UndoLastFix(options, session, folder);
+    return;
+  }
   if (flags.swaps.empty() && flags.removes.empty()) {
-    throw Error("fix-tracks: no correction; expected --swap CAM:BEAD_A:BEAD_B:FIRST-LAST or --remove "
-                "CAM:BEAD:FIRST-LAST");
+    throw Error("fix-tracks: no correction; expected --swap CAM:BEAD_A:BEAD_B:FIRST-LAST, --remove "
+                "CAM:BEAD:FIRST-LAST or --undo");
   }
   std::vector<std::pair<std::string, std::unique_ptr<TrackEdit>>> edits;
   for (const std::string& spec : flags.swaps) edits.emplace_back("swap", ParseSwapSpec(spec));
@@ -147,7 +224,12 @@ void RunFixTracks(const CommonOptions& options, const FixTracksFlags& flags) {
   }
   const std::vector<const TrackEdit*> applied = history.Applied();
   for (size_t i = 0; i < applied.size(); ++i) {
-    log["edits"].push_back({{"kind", edits[i].first}, {"edit", applied[i]->Spec()}});
+    nlohmann::json entry = {{"kind", edits[i].first}, {"edit", applied[i]->Spec()}};
+    // What a removal took, so that --undo can put it back.
+    if (const auto* remove = dynamic_cast<const RemoveBeadSamples*>(applied[i])) {
+      entry["removed"] = RemovedJson(*remove->removed());
+    }
+    log["edits"].push_back(entry);
   }
   WriteTrackDocument(doc, folder);
   WriteFileAtomically(log_path, log.dump(2) + "\n");
@@ -362,6 +444,7 @@ void AddCaptureCommands(CLI::App* app) {
     AddCommonOptions(fix, options.get(), true);
     fix->add_option("--swap", flags->swaps, "CAM:BEAD_A:BEAD_B:FIRST-LAST (frames, inclusive); repeatable");
     fix->add_option("--remove", flags->removes, "CAM:BEAD:FIRST-LAST, applied after the swaps; repeatable");
+    fix->add_flag("--undo", flags->undo, "Revert the last correction listed in derived/tracks/edits.json");
     fix->callback([options, flags]() { RunFixTracks(*options, *flags); });
   }
   {

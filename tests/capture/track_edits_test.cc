@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <memory>
 #include <random>
 #include <string>
@@ -14,8 +15,9 @@ namespace facework {
 namespace {
 
 // Two cameras, four beads, 50 frames: every sample distinct, some gaps and
-// a filled one, so that a swap or a restore that mixes anything up shows.
-TrackDocument MakeDocument() {
+// some filled ones (unless not `with_filled`: tracks from `facework track`
+// have none), so that a swap or a restore that mixes anything up shows.
+TrackDocument MakeDocument(bool with_filled = true) {
   TrackDocument doc;
   doc.camera_ids = {"cam0", "cam1"};
   doc.bead_ids = {"b1", "b2", "b3", "b4"};
@@ -25,7 +27,7 @@ TrackDocument MakeDocument() {
       for (int k = 0; k < t.num_channels(); ++k) {
         if ((f + k + c) % 9 == 0) continue;  // a gap
         const double value = 1000.0 * c + 10.0 * k + 0.01 * static_cast<double>(f);
-        if ((f + k) % 17 == 0) {
+        if (with_filled && (f + k) % 17 == 0) {
           t.SetFilled(f, k, value);
         } else {
           t.Set(f, k, value);
@@ -78,6 +80,39 @@ TEST(TrackEdits, RemoveMakesGaps) {
   EXPECT_EQ(remove.Spec(), "cam0:b3:7");
   remove.Undo(&doc);
   EXPECT_EQ(doc, original);
+}
+
+TEST(TrackEdits, RemovedSamplesCanBePutBack) {
+  const TrackDocument original = MakeDocument(false);
+  TrackDocument doc = original;
+  RemoveBeadSamples remove("cam1", "b2", {20, 29});
+  EXPECT_EQ(remove.removed(), nullptr);
+  remove.Apply(&doc);
+  const TrackDocument removed = doc;
+  ASSERT_NE(remove.removed(), nullptr);
+  // What a log keeps of it: the u, v, q values, NaN for the gaps.
+  const SavedSamples& saved = *remove.removed();
+  Trajectory::Matrix uvq(saved.values.rows(), 3);
+  for (int64_t r = 0; r < uvq.rows(); ++r) {
+    for (int k = 0; k < 3; ++k) {
+      uvq(r, k) = saved.flags(r, k) & kSampleValid ? saved.values(r, k) : std::nan("");
+    }
+  }
+  RestoreBeadSamples restore("cam1", "b2", saved.first, uvq);
+  restore.Apply(&doc);
+  EXPECT_EQ(doc, original);
+  EXPECT_EQ(restore.Spec(), "cam1:b2:20-29");
+  restore.Undo(&doc);
+  EXPECT_EQ(doc, removed);
+  // Not onto samples that are there.
+  RestoreBeadSamples onto("cam1", "b2", 15, uvq);
+  try {
+    onto.Apply(&doc);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("has a sample at frame 15"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(doc, removed);
 }
 
 TEST(TrackEdits, BadEditsLeaveTheDocumentAsItWas) {

@@ -264,6 +264,26 @@ TEST_F(FittingCli, RunGivesArticulationAndMeshes) {
   EXPECT_NE(over_edits.out.find("edits.json: the tracks carry hand corrections"), std::string::npos)
       << over_edits.out;
   EXPECT_EQ(ReadTrajectory(cam1), edited);
+  // --undo reverts the last correction listed, a removal too (edits.json
+  // keeps what it took), then the swap; then there is nothing to undo.
+  const RunResult undo_remove = RunFacework("fix-tracks --undo" + session_flag);
+  ASSERT_EQ(undo_remove.status, 0) << undo_remove.out;
+  EXPECT_NE(undo_remove.out.find("Restore b003 in cam1, frames 0-4"), std::string::npos) << undo_remove.out;
+  const Trajectory swapped_only = ReadTrajectory(cam1);
+  for (int64_t f = 0; f < 12; ++f) {
+    EXPECT_EQ(swapped_only.IsValid(f, u3), tracked.IsValid(f, u3)) << f;
+    if (tracked.IsValid(f, u3)) {
+      EXPECT_EQ(swapped_only.value(f, u3), tracked.value(f, u3)) << f;
+    }
+    EXPECT_EQ(swapped_only.IsValid(f, u1), edited.IsValid(f, u1)) << f;
+  }
+  ASSERT_EQ(RunFacework("fix-tracks --undo --quiet" + session_flag).status, 0);
+  EXPECT_EQ(ReadTrajectory(cam1), tracked);
+  EXPECT_FALSE(fs::exists(derived / "tracks" / "edits.json"));
+  const RunResult nothing = RunFacework("fix-tracks --undo" + session_flag);
+  EXPECT_EQ(nothing.status, 1);
+  EXPECT_NE(nothing.out.find("edits.json: no hand corrections to undo"), std::string::npos) << nothing.out;
+  ASSERT_EQ(RunFacework("fix-tracks --quiet --swap cam1:b001:b002:3-8" + session_flag).status, 0);
   const RunResult again = RunFacework("track --quiet --discard-edits --no-phase-correction" + session_flag);
   ASSERT_EQ(again.status, 0) << again.out;
   EXPECT_EQ(ReadTrajectory(cam1), tracked);
