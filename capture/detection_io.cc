@@ -23,6 +23,7 @@ namespace {
 constexpr char kMagic[8] = {'F', 'W', 'D', 'E', 'T', 1, 0, 0};
 
 constexpr size_t kHeaderBytes = sizeof(kMagic) + 4;
+constexpr size_t kFrameHeadBytes = 8 + 4;            // a frame's index and detection count
 constexpr size_t kRecordBytes = 2 * 8 + 4 + 3 * 4;  // one detection
 
 template <typename T>
@@ -62,7 +63,7 @@ void CorrectCentresInPlace(const fs::path& temp, const fs::path& target,
   if (!io) throw Error(StrCat(target.string(), ": cannot reopen its temporary file to correct the centres"));
   std::vector<char> block;
   std::streamoff at = static_cast<std::streamoff>(kHeaderBytes);
-  char head[12];
+  char head[kFrameHeadBytes];
   while (io.seekg(at) && io.read(head, sizeof(head))) {
     const uint32_t count = Get<uint32_t>(head + 8);
     block.resize(count * kRecordBytes);
@@ -131,7 +132,7 @@ DetectionFile::DetectionFile(const fs::path& path) : path_(path) {
     }
     num_colours_ = static_cast<int>(Get<uint32_t>(header + sizeof(kMagic)));
     for (uint64_t at = kHeaderBytes; at < size;) {
-      char head[12];
+      char head[kFrameHeadBytes];
       const bool whole_index = at + 8 <= size;
       ReadAt(fd_, path, at, sizeof(head), head, whole_index ? "a detection count" : "a frame index",
              whole_index ? at + 8 : at);

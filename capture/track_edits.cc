@@ -137,13 +137,12 @@ void SwapBeadLabels::Apply(TrackDocument* doc) {
   if (a == b) throw Error(StrCat("swap: bead ", Quote(bead_a_), " twice; expected two different beads"));
   CheckRange(*doc, camera, frames_);
   const std::vector<int> channels_a = BeadChannels(a), channels_b = BeadChannels(b);
-  std::vector<int> both = channels_a;
-  both.insert(both.end(), channels_b.begin(), channels_b.end());
-  before_ = Save(*doc, camera, frames_, both);
-  const SavedSamples saved_a = Save(*doc, camera, frames_, channels_a);
-  const SavedSamples saved_b = Save(*doc, camera, frames_, channels_b);
-  Restore(saved_a, doc, channels_b);
-  Restore(saved_b, doc, channels_a);
+  std::vector<int> a_then_b = channels_a, b_then_a = channels_b;
+  a_then_b.insert(a_then_b.end(), channels_b.begin(), channels_b.end());
+  b_then_a.insert(b_then_a.end(), channels_a.begin(), channels_a.end());
+  // The samples of a then b, written back as those of b then a.
+  before_ = Save(*doc, camera, frames_, a_then_b);
+  Restore(*before_, doc, b_then_a);
 }
 
 void SwapBeadLabels::Undo(TrackDocument* doc) {
@@ -167,10 +166,11 @@ void RemoveBeadSamples::Apply(TrackDocument* doc) {
   const int camera = doc->Camera(camera_);
   const int bead = doc->Bead(bead_);
   CheckRange(*doc, camera, frames_);
-  before_ = Save(*doc, camera, frames_, BeadChannels(bead));
+  const std::vector<int> channels = BeadChannels(bead);
+  before_ = Save(*doc, camera, frames_, channels);
   Trajectory& t = doc->tracks[static_cast<size_t>(camera)];
   for (int64_t f = frames_.first; f <= frames_.last; ++f) {
-    for (const int k : BeadChannels(bead)) t.SetInvalid(f, k);
+    for (const int k : channels) t.SetInvalid(f, k);
   }
 }
 

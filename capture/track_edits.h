@@ -52,8 +52,11 @@ class TrackEdit {
   // Never merged: each hand correction is its own undo step.
   int MergeId() const { return -1; }
   bool MergeWith(const TrackEdit&) { return false; }
-  // The edit as `facework fix-tracks` takes it, e.g. "cam1:b012:b013:100-200".
+  // The edit as `facework fix-tracks` takes it, e.g. "cam1:b012:b013:100-200",
+  // and its kind: "swap", "remove" (the flags that take such a spec) or
+  // "restore".
   virtual std::string Spec() const = 0;
+  virtual std::string Kind() const = 0;
 };
 
 // Frames [first, last] of a camera's tracks (both included).
@@ -82,6 +85,7 @@ class SwapBeadLabels : public TrackEdit {
   void Undo(TrackDocument* doc) override;
   std::string Text() const override;
   std::string Spec() const override;
+  std::string Kind() const override { return "swap"; }
 
  private:
   std::string camera_, bead_a_, bead_b_;
@@ -98,6 +102,7 @@ class RemoveBeadSamples : public TrackEdit {
   void Undo(TrackDocument* doc) override;
   std::string Text() const override;
   std::string Spec() const override;
+  std::string Kind() const override { return "remove"; }
   // After Apply(): the samples it removed (channels u, v, q of the bead over
   // the range, gaps included), e.g. to log them for an undo in a later run.
   const SavedSamples* removed() const { return before_ ? &*before_ : nullptr; }
@@ -119,6 +124,7 @@ class RestoreBeadSamples : public TrackEdit {
   void Undo(TrackDocument* doc) override;
   std::string Text() const override;
   std::string Spec() const override;
+  std::string Kind() const override { return "restore"; }
 
  private:
   std::string camera_, bead_;

@@ -131,6 +131,18 @@ nlohmann::json RemovedJson(const SavedSamples& s) {
   return out;
 }
 
+// edits.json as it stands (its "edits" list checked), or an empty one.
+nlohmann::json ReadEditsLog(const fs::path& log_path) {
+  nlohmann::json log = {{"format", "facework-track-edits"}, {"format_version", 1}, {"edits", nlohmann::json::array()}};
+  if (fs::exists(log_path)) {
+    const nlohmann::json old = JsonValue::ParseFile(log_path);
+    const JsonValue list = JsonValue(old, log_path.string(), "").Member("edits");
+    list.ArraySize();  // an array, or the error names the file and place
+    log["edits"] = list.raw();
+  }
+  return log;
+}
+
 // The edit that reverts the last entry of edits.json.
 std::unique_ptr<TrackEdit> InverseOf(const JsonValue& entry) {
   const std::string kind = entry.Member("kind").String(), spec = entry.Member("edit").String();
@@ -158,11 +170,11 @@ std::unique_ptr<TrackEdit> InverseOf(const JsonValue& entry) {
 // list (the file goes when the list is empty: the tracks are the tracker's).
 void UndoLastFix(const CommonOptions& options, const Session& session, const fs::path& folder) {
   const fs::path log_path = folder / kTrackEditsFile;
-  if (!fs::exists(log_path)) throw Error(StrCat(log_path.string(), ": no hand corrections to undo"));
-  nlohmann::json log = JsonValue::ParseFile(log_path);
-  const JsonValue list = JsonValue(log, log_path.string(), "").Member("edits");
-  if (list.ArraySize() == 0) throw Error(StrCat(log_path.string(), ": no hand corrections to undo"));
-  std::unique_ptr<TrackEdit> inverse = InverseOf(list.Element(list.ArraySize() - 1));
+  nlohmann::json log = ReadEditsLog(log_path);
+  const size_t count = log["edits"].size();
+  if (count == 0) throw Error(StrCat(log_path.string(), ": no hand corrections to undo"));
+  std::unique_ptr<TrackEdit> inverse =
+      InverseOf(JsonValue(log, log_path.string(), "").Member("edits").Element(count - 1));
   TrackDocument doc = ReadTrackDocument(session, folder);
   const std::string text = inverse->Text();
   try {
@@ -199,14 +211,14 @@ void RunFixTracks(const CommonOptions& options, const FixTracksFlags& flags) {
     throw Error("fix-tracks: no correction; expected --swap CAM:BEAD_A:BEAD_B:FIRST-LAST, --remove "
                 "CAM:BEAD:FIRST-LAST or --undo");
   }
-  std::vector<std::pair<std::string, std::unique_ptr<TrackEdit>>> edits;
-  for (const std::string& spec : flags.swaps) edits.emplace_back("swap", ParseSwapSpec(spec));
-  for (const std::string& spec : flags.removes) edits.emplace_back("remove", ParseRemoveSpec(spec));
+  std::vector<std::unique_ptr<TrackEdit>> edits;
+  for (const std::string& spec : flags.swaps) edits.push_back(ParseSwapSpec(spec));
+  for (const std::string& spec : flags.removes) edits.push_back(ParseRemoveSpec(spec));
   TrackDocument doc = ReadTrackDocument(session, folder);
   TrackUndoStack history(&doc);
   std::vector<std::string> done;
-  for (auto& [kind, edit] : edits) {
-    const std::string spec = edit->Spec(), text = edit->Text();
+  for (std::unique_ptr<TrackEdit>& edit : edits) {
+    const std::string kind = edit->Kind(), spec = edit->Spec(), text = edit->Text();
     try {
       history.Push(std::move(edit));
     } catch (const Error& e) {
@@ -215,18 +227,11 @@ void RunFixTracks(const CommonOptions& options, const FixTracksFlags& flags) {
     done.push_back(text);
   }
   const fs::path log_path = folder / kTrackEditsFile;
-  nlohmann::json log = {{"format", "facework-track-edits"}, {"format_version", 1}, {"edits", nlohmann::json::array()}};
-  if (fs::exists(log_path)) {
-    const nlohmann::json old = JsonValue::ParseFile(log_path);
-    const JsonValue list = JsonValue(old, log_path.string(), "").Member("edits");
-    list.ArraySize();  // an array, or the error names the file and place
-    log["edits"] = list.raw();
-  }
-  const std::vector<const TrackEdit*> applied = history.Applied();
-  for (size_t i = 0; i < applied.size(); ++i) {
-    nlohmann::json entry = {{"kind", edits[i].first}, {"edit", applied[i]->Spec()}};
+  nlohmann::json log = ReadEditsLog(log_path);
+  for (const TrackEdit* edit : history.Applied()) {
+    nlohmann::json entry = {{"kind", edit->Kind()}, {"edit", edit->Spec()}};
     // What a removal took, so that --undo can put it back.
-    if (const auto* remove = dynamic_cast<const RemoveBeadSamples*>(applied[i])) {
+    if (const auto* remove = dynamic_cast<const RemoveBeadSamples*>(edit)) {
       entry["removed"] = RemovedJson(*remove->removed());
     }
     log["edits"].push_back(entry);

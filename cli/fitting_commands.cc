@@ -219,16 +219,15 @@ void RunAnalyze(const CommonOptions& options, const AnalyzeFlags& flags) {
   const std::vector<ModelFrame> frames = TrackModelOverFrames(model, cameras, colour, detections, in_head.num_frames(),
                                                               starts, tracking, step.job());
   step.Finish();
-  const TimeBase& tb = time_base;
-  const Trajectory params = ModelParameterTrajectory(model, frames, tb);
+  const Trajectory params = ModelParameterTrajectory(model, frames, time_base);
   const fs::path folder = out / "articulation";
   CreateFolders(folder);
   WriteTrajectoryBinary(params, folder / "session.ftraj");
   WriteTrajectoryCsv(params, folder / "session.csv");
-  WriteTrajectoryBinary(ModelPoseTrajectory(frames, tb), folder / "head_pose.ftraj");
+  WriteTrajectoryBinary(ModelPoseTrajectory(frames, time_base), folder / "head_pose.ftraj");
   for (const Utterance& u : session.utterances) {
-    const int64_t begin = std::max<int64_t>(0, tb.CeilFrame(u.start_s));
-    const int64_t end = std::min(params.num_frames(), tb.CeilFrame(u.end_s));
+    const int64_t begin = std::max<int64_t>(0, time_base.CeilFrame(u.start_s));
+    const int64_t end = std::min(params.num_frames(), time_base.CeilFrame(u.end_s));
     if (end <= begin) continue;
     const Trajectory slice = params.Slice(begin, end);
     WriteTrajectoryBinary(slice, folder / (u.id + ".ftraj"));
