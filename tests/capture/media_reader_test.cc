@@ -25,14 +25,19 @@ class MediaReaderTest : public ::testing::Test {
     }
   }
   void TearDown() override { fs::remove_all(session_.directory); }
+  // The three PNG frames SetUp writes.
+  static MediaSource ThreeFrames() {
+    MediaSource source;
+    source.kind = MediaSource::Kind::kImageSequence;
+    source.path = "frames/%d.png";
+    source.num_frames = 3;
+    return source;
+  }
   Session session_;
 };
 
 TEST_F(MediaReaderTest, ImageSequence) {
-  MediaSource source;
-  source.kind = MediaSource::Kind::kImageSequence;
-  source.path = "frames/%d.png";
-  source.num_frames = 3;
+  const MediaSource source = ThreeFrames();
   FrameReader reader(session_, source, "camera c", 64, 48);
   EXPECT_EQ(reader.num_frames(), 3);
   EXPECT_EQ(reader.Read(2).at<cv::Vec3b>(0, 0)[0], 80);
@@ -57,11 +62,7 @@ TEST_F(MediaReaderTest, ImageSequence) {
 // pixels; a frame that does not decode is an error, not the previous frame
 // left in the buffer.
 TEST_F(MediaReaderTest, ReadsIntoAReusedBuffer) {
-  MediaSource source;
-  source.kind = MediaSource::Kind::kImageSequence;
-  source.path = "frames/%d.png";
-  source.num_frames = 3;
-  FrameReader reader(session_, source, "camera c", 64, 48);
+  FrameReader reader(session_, ThreeFrames(), "camera c", 64, 48);
   cv::Mat frame;
   reader.Read(0, &frame);
   const uchar* buffer = frame.data;
