@@ -30,6 +30,7 @@
 #include <functional>
 #include <map>
 #include <opencv2/features2d.hpp>
+#include <cstdint>
 #include <string>
 
 #include "core/quantile.h"
@@ -124,7 +125,12 @@ struct ErrorClasses {
     for (int k = first; k < last; ++k) out.insert(out.end(), errors[k].begin(), errors[k].end());
     return out;
   }
-  void Print(const char* name) const {
+  // `bead_colour` (palette index per bead) and `palette` (names), when given,
+  // add the alone errors' mean per camera and colour: a shift common to one
+  // colour's beads in one camera (shading, chroma thresholds) moves them in
+  // 3-D against the others and does not average out.
+  void Print(const char* name, const std::vector<int>* bead_colour = nullptr,
+             const std::vector<std::string>* palette = nullptr) const {
     static const char* const kNames[kCount] = {"part hidden by the face", "part hidden by nearer beads",
                                                "touching its colour", "touching other colours", "alone"};
     size_t total = 0, far_total = 0;
@@ -160,6 +166,22 @@ struct ErrorClasses {
                   "(does not average out) + about that mean %.3f px\n",
                   beads, std::sqrt(all2 / n), std::sqrt(mean2 / n), std::sqrt(about2 / n));
     }
+    if (bead_colour == nullptr || palette == nullptr) return;
+    std::map<std::pair<size_t, int>, std::pair<Eigen::Vector2d, size_t>> by_colour;  // (camera, colour): sum, n
+    for (const auto& [key, list] : alone_by_bead) {
+      auto& [sum, count] = by_colour.try_emplace({key.first, (*bead_colour)[key.second]}, Eigen::Vector2d::Zero(), 0)
+                               .first->second;
+      for (const Eigen::Vector2d& e : list) sum += e;
+      count += list.size();
+    }
+    std::printf("    alone, mean error per camera and colour (x, y) px:");
+    size_t last_camera = SIZE_MAX;
+    for (const auto& [key, value] : by_colour) {
+      if (key.first != last_camera) std::printf("\n      camera %zu:", key.first), last_camera = key.first;
+      const Eigen::Vector2d mean = value.first / static_cast<double>(std::max<size_t>(value.second, 1));
+      std::printf(" %s (%+.3f, %+.3f)", (*palette)[key.second].c_str(), mean.x(), mean.y());
+    }
+    std::printf("\n");
   }
 };
 
@@ -663,7 +685,9 @@ int main(int argc, char** argv) {
     }
     classes_fast.Print("ours, full frame");
     classes_fit.Print("ours + disc fit, full frame");
-    classes_fit_phase.Print("ours + disc fit + sub-pixel phase correction, full frame");
+    std::vector<std::string> palette_names;
+    for (const PaletteColour& c : session.palette) palette_names.push_back(c.name);
+    classes_fit_phase.Print("ours + disc fit + sub-pixel phase correction, full frame", &bead_colour, &palette_names);
     std::printf("  ours, full frame, by confidence: ");
     for (int band = 0; band < kBands; ++band) {
       std::printf("[%.2f, %.2f) %lld matches, %.1f %% > 0.5 px%s", band_edges[band],

@@ -12,8 +12,15 @@
 //   - throughput of the stage: track (read + detect + label) and triangulate.
 // With the estimated calibration (derived/calibration.json, computed here if
 // absent) and with the true one, to tell calibration from triangulation.
+// With --clicks FRAME, the estimated calibration's tracking is run a second
+// time, started from a frame labelled by hand instead of from the chart
+// (capture/hand_labels.h), from a virtual user's clicks
+// (SimulatedHandLabelsCsv: beads well visible and apart, 1 px off).
+// --chart-noise MM moves every bead's chart place by that much in
+// a random direction (a chart that fits this face less well), for both runs.
 //   bench_tracking_eval [--session DIR] [--roi] [--threads N] [--estimated-only]
-//                       [--separation PX] [--area-fraction F]
+//                       [--separation PX] [--area-fraction F] [--clicks FRAME]
+//                       [--chart-noise MM]
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -25,11 +32,14 @@
 #include "core/quantile.h"
 #include "bench/timing.h"
 #include "capture/gap_filling.h"
+#include "capture/hand_labels.h"
 #include "capture/rig_calibration.h"
 #include "capture/session_tracking.h"
 #include "capture/triangulation.h"
 #include "core/error.h"
 #include "core/point_alignment.h"
+#include "core/random.h"
+#include "core/strings.h"
 #include "core/trajectory_io.h"
 #include "samples/session_generator.h"
 
@@ -42,6 +52,21 @@ struct IdentityScore {
   int64_t labelled = 0, correct = 0, wrong = 0, other = 0, visible = 0;
   std::vector<int64_t> wrong_of_bead, other_of_bead;
 };
+
+// The beads most often wrong or off (> 2 px), with both counts.
+void PrintMostOftenWrong(const Session& session, const IdentityScore& id) {
+  std::vector<std::pair<int64_t, int>> worst;
+  for (size_t b = 0; b < session.beads.size(); ++b) worst.emplace_back(id.wrong_of_bead[b] + id.other_of_bead[b], b);
+  std::sort(worst.rbegin(), worst.rend());
+  std::printf("  most often wrong or off:");
+  for (size_t k = 0; k < std::min<size_t>(6, worst.size()); ++k) {
+    const BeadSpec& bead = session.beads[worst[k].second];
+    std::printf(" %s %s (%lld+%lld)", bead.id.c_str(), bead.name.c_str(),
+                static_cast<long long>(id.wrong_of_bead[worst[k].second]),
+                static_cast<long long>(id.other_of_bead[worst[k].second]));
+  }
+  std::printf("\n");
+}
 
 // Each labelled observation against the true projections of every bead.
 IdentityScore ScoreIdentities(const Session& session, const std::vector<Trajectory>& tracks,
@@ -243,6 +268,8 @@ int main(int argc, char** argv) {
   fs::path session_dir;
   TrackSessionOptions options;
   bool estimated_only = false;
+  int64_t clicks_frame = -1;
+  double chart_noise_m = 0.0;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--session" && i + 1 < argc) session_dir = argv[++i];
@@ -251,6 +278,8 @@ int main(int argc, char** argv) {
     if (a == "--separation" && i + 1 < argc) options.tracker.min_separation_px = std::stod(argv[++i]);
     if (a == "--area-fraction" && i + 1 < argc) options.tracker.min_area_fraction = std::stod(argv[++i]);
     if (a == "--estimated-only") estimated_only = true;
+    if (a == "--clicks" && i + 1 < argc) clicks_frame = std::stoll(argv[++i]);
+    if (a == "--chart-noise" && i + 1 < argc) chart_noise_m = 1e-3 * std::stod(argv[++i]);
   }
   try {
     if (session_dir.empty()) {
@@ -258,7 +287,16 @@ int main(int argc, char** argv) {
       fs::remove_all(session_dir);
       GenerateSession(session_dir, SessionSynthOptions{}, NullJob());
     }
-    const Session session = LoadSession(session_dir);
+    Session session = LoadSession(session_dir);
+    if (chart_noise_m > 0) {
+      Rng rng(7);
+      for (BeadSpec& b : session.beads) {
+        if (!b.nominal_m) continue;
+        const Eigen::Vector3d d = Eigen::Vector3d(rng.Normal(), rng.Normal(), rng.Normal()).normalized();
+        for (int a = 0; a < 3; ++a) (*b.nominal_m)[a] += chart_noise_m * d[a];
+      }
+      std::printf("chart places moved by %.1f mm in random directions\n", 1e3 * chart_noise_m);
+    }
     const fs::path estimated_path = session.DerivedDir() / "calibration.json";
     if (!fs::exists(estimated_path)) {
       WriteCalibration(CalibrateSession(session, RigCalibrationOptions{}, NullJob()).calibration, estimated_path);
@@ -297,18 +335,22 @@ int main(int argc, char** argv) {
       std::printf("  reported: %lld likely swaps (ambiguous), %lld views rejected by triangulation\n",
                   static_cast<long long>(ambiguous), static_cast<long long>(rejected));
 
-      std::vector<std::pair<int64_t, int>> worst;
-      for (size_t b = 0; b < session.beads.size(); ++b)
-        worst.emplace_back(id.wrong_of_bead[b] + id.other_of_bead[b], b);
-      std::sort(worst.rbegin(), worst.rend());
-      std::printf("  most often wrong or off:");
-      for (size_t k = 0; k < std::min<size_t>(6, worst.size()); ++k) {
-        const BeadSpec& bead = session.beads[worst[k].second];
-        std::printf(" %s %s (%lld+%lld)", bead.id.c_str(), bead.name.c_str(),
-                    static_cast<long long>(id.wrong_of_bead[worst[k].second]),
-                    static_cast<long long>(id.other_of_bead[worst[k].second]));
+      PrintMostOftenWrong(session, id);
+      if (!true_calibration && clicks_frame >= 0) {
+        TrackSessionOptions by_hand = options;
+        by_hand.hand_labels =
+            ParseHandLabels(SimulatedHandLabelsCsv(session, truth, clicks_frame, 11), "simulated clicks", session);
+        const SessionTracks hand_tracks = TrackSession(session, calibration, by_hand);
+        const IdentityScore h = ScoreIdentities(session, hand_tracks.tracks, truth);
+        std::printf("  started from %zu clicks on frame %lld instead (simulated, 1 px off): labelled from frame "
+                    "%lld, identity errors %lld (%.3f %%), neither bead %.3f %%, coverage %.2f %%\n",
+                    by_hand.hand_labels->labels.size(), static_cast<long long>(clicks_frame),
+                    static_cast<long long>(hand_tracks.first_labelled_frame), static_cast<long long>(h.wrong),
+                    100.0 * h.wrong / std::max<int64_t>(1, h.labelled),
+                    100.0 * h.other / std::max<int64_t>(1, h.labelled),
+                    100.0 * h.correct / std::max<int64_t>(1, h.visible));
+        PrintMostOftenWrong(session, h);
       }
-      std::printf("\n");
       const std::vector<Camera> cameras = SessionCameras(session, calibration, "calibration");
       const Rigid3d gt_from_est =
           AlignCentres(calibration, ReadCalibration(session_dir / "ground_truth" / "calibration.json"));

@@ -12,6 +12,7 @@ facework_add_library(capture
     marker_csv_io.cc
     marker_io.cc
     gap_filling.cc
+    hand_labels.cc
     marker_set.cc
     media_reader.cc
     opencv_stereo_reference.cc

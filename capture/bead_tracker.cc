@@ -97,6 +97,62 @@ bool BeadTracker::Initialise(int64_t /*frame*/, const std::vector<std::vector<Be
   return true;
 }
 
+FrameLabels BeadTracker::TrackFromLabels(int64_t frame, const std::vector<std::vector<BeadDetection>>& detections,
+                                         const std::vector<std::vector<int>>& given) {
+  const int num_cameras = static_cast<int>(cameras_.size());
+  const int num_beads = static_cast<int>(beads_.size());
+  FACEWORK_CHECK(!labelled_);
+  FACEWORK_CHECK_EQ(static_cast<int>(detections.size()), num_cameras);
+  FACEWORK_CHECK_EQ(static_cast<int>(given.size()), num_cameras);
+  std::vector<std::optional<TriangulatedPoint>> points(num_beads);
+  std::vector<Eigen::Vector3d> chart, positions;
+  for (int b = 0; b < num_beads; ++b) {
+    std::vector<PointObservation> views;
+    for (int c = 0; c < num_cameras; ++c) {
+      FACEWORK_CHECK_EQ(static_cast<int>(given[c].size()), num_beads);
+      const int d = given[c][b];
+      if (d < 0) continue;
+      if (d >= static_cast<int>(detections[c].size()) || detections[c][d].colour != beads_[b].colour) {
+        throw Error(StrCat("labels given for frame ", frame, ": bead ", b, " in camera ", c, " names detection ", d,
+                           ", which is out of range or of another colour"));
+      }
+      views.push_back({c, detections[c][d].centre_px});
+    }
+    if (views.size() < 2) continue;
+    points[b] = TriangulatePoint(cameras_, views, options_.triangulation);
+    if (!points[b]) continue;
+    chart.push_back(beads_[b].chart_m);
+    positions.push_back(points[b]->position_m);
+  }
+  if (positions.size() < 3) {
+    throw Error(StrCat("labels given for frame ", frame, ": ", positions.size(),
+                       " beads triangulate from them; expected at least 3, each labelled in two or more cameras"));
+  }
+  // The chart's similarity to the labelled beads: from all of them, then as
+  // each frame fits it (trimmed of the worst-fitting beads, or from the rigid
+  // ones), so that chart places that are wrong do not pull it.
+  FitSimilarity(chart, positions, &head_.scale, &head_.rotation, &head_.translation);
+  UpdateHead(points);
+  head_.point_of_bead.assign(num_beads, -1);
+  head_.num_paired = static_cast<int>(positions.size());
+  double sum2 = 0.0;
+  const Eigen::Matrix3d chart_from_world = head_.rotation.transpose() / head_.scale;
+  for (int b = 0, i = 0; b < num_beads; ++b) {
+    BeadState& s = state_[b];
+    if (points[b]) {
+      head_.point_of_bead[b] = i++;
+      sum2 += (head_.Apply(beads_[b].chart_m) - points[b]->position_m).squaredNorm();
+      s.last = points[b]->position_m;
+      beads_[b].chart_m = chart_from_world * (points[b]->position_m - head_.translation);  // its own place
+    }
+    s.in_chart = beads_[b].chart_m;
+  }
+  head_.rms_m = std::sqrt(sum2 / static_cast<double>(positions.size()));
+  initial_ = head_;
+  labelled_ = true;
+  return Track(frame, detections);
+}
+
 void BeadTracker::UpdateHead(const std::vector<std::optional<TriangulatedPoint>>& points) {
   // The head's similarity from the rigid beads when enough are seen, else
   // from every bead, trimmed of the worst-fitting third (the deforming face).

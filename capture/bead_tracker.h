@@ -142,6 +142,21 @@ class BeadTracker {
 
   // Labels frame `frame` from detections[c], camera c's detections.
   FrameLabels Track(int64_t frame, const std::vector<std::vector<BeadDetection>>& detections);
+  // Starts the labelling at a frame labelled by hand instead of the chart's
+  // registration: given[c][b] is the index into detections[c] of bead b, or
+  // -1. Each bead given in two or more cameras is triangulated and becomes
+  // its own reference: the chart is fitted to those beads (a similarity) and
+  // their places in it are replaced by where they were labelled, so a chart
+  // that does not fit this face matters only for the beads left out, which
+  // keep their chart places moved by that fit. (Pairing those with the
+  // frame's unlabelled multi-view points, as Initialise does, was tried: on
+  // the sample session it paired none, the beads left out being the ones
+  // that touch others.) The frame is then tracked as any other, from there
+  // on. Error (facework::Error) when fewer than three
+  // beads triangulate from the given views, or a given detection is out of
+  // range or of another colour than its bead. Must come before any Track.
+  FrameLabels TrackFromLabels(int64_t frame, const std::vector<std::vector<BeadDetection>>& detections,
+                              const std::vector<std::vector<int>>& given);
 
   // Windows around each bead's predicted pixel for the next frame, per camera
   // (ROI detection), sized as RoiWindowOptions describes: at the 2-D
@@ -152,7 +167,8 @@ class BeadTracker {
 
   bool labelled() const { return labelled_; }
   const std::vector<TrackingEvent>& events() const { return events_; }
-  // The chart registration that started the labelling.
+  // The chart registration that started the labelling (the chart fitted to
+  // the triangulated beads when it started from labels given by hand).
   const std::optional<LayoutRegistration>& initial_registration() const { return initial_; }
 
  private:

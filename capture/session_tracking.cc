@@ -79,6 +79,7 @@ void TrackSessionOptions::Check() const {
   if (colour_learning_frames < 1) throw Error("tracking: colour_learning_frames must be >= 1");
   if (batch_frames < 1) throw Error("tracking: batch_frames must be >= 1");
   if (roi_refresh_frames < 1) throw Error("tracking: roi_refresh_frames must be >= 1");
+  if (!(hand_label_snap_px > 0)) throw Error("tracking: hand_label_snap_px must be > 0");
   roi_windows.Check();
   subpixel_phase.Check();
 }
@@ -116,6 +117,10 @@ SessionTracks TrackSession(const Session& session, const Calibration& calibratio
     readers.push_back(std::make_unique<FrameReader>(session, c.footage, StrCat("camera ", c.id), c.width, c.height));
   }
   const int64_t num_frames = CommonFrameCount(session, readers, options.truncate_to_shortest);
+  if (options.hand_labels && options.hand_labels->frame >= num_frames) {
+    throw Error(StrCat(options.hand_labels->source, ": labels of frame ", options.hand_labels->frame,
+                       ", but the footage has ", num_frames, " frames (0 to ", num_frames - 1, ")"));
+  }
 
   // Each camera's colour model from its first frames (a reader of its own,
   // since videos read forwards only).
@@ -150,7 +155,20 @@ SessionTracks TrackSession(const Session& session, const Calibration& calibratio
   std::vector<std::vector<SubpixelPhaseHistogram>> phases(num_cameras, camera_phases);
   const auto record = [&](int64_t f, const std::vector<std::vector<BeadDetection>>& found) {
     if (on_detections) on_detections(f, found);
-    const FrameLabels labels = tracker.Track(f, found);
+    const HandLabels* hand = options.hand_labels ? &*options.hand_labels : nullptr;
+    FrameLabels labels;
+    if (hand && f < hand->frame) {  // before the labelled frame: unlabelled
+      labels.labels.assign(num_cameras, std::vector<int>(beads.size(), -1));
+    } else if (hand && f == hand->frame) {
+      const std::vector<std::vector<int>> given = SnapHandLabels(*hand, session, found, options.hand_label_snap_px);
+      try {
+        labels = tracker.TrackFromLabels(f, found, given);
+      } catch (const Error& e) {
+        throw Error(StrCat(hand->source, ": ", e.what()));
+      }
+    } else {
+      labels = tracker.Track(f, found);
+    }
     if (labels.labelled && out.first_labelled_frame < 0) out.first_labelled_frame = f;
     for (int c = 0; c < num_cameras; ++c) {
       out.detections += static_cast<int64_t>(found[c].size());

@@ -4,12 +4,14 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "capture/bead_detector.h"
 #include "capture/bead_tracker.h"
 #include "capture/calibration_io.h"
+#include "capture/hand_labels.h"
 #include "capture/marker_set.h"
 #include "capture/session.h"
 #include "capture/subpixel_phase.h"
@@ -45,6 +47,13 @@ struct TrackSessionOptions {
   // from the labelled centres over the session and removed from the tracks
   // and detections (capture/subpixel_phase.h); enabled by default.
   SubpixelPhaseOptions subpixel_phase;
+  // A frame labelled by hand (capture/hand_labels.h): the labelling starts
+  // there (BeadTracker::TrackFromLabels, each click taken to the nearest
+  // detection of its bead's colour within `hand_label_snap_px`) instead of at
+  // the first frame the gluing chart registers to; earlier frames are left
+  // unlabelled.
+  std::optional<HandLabels> hand_labels;
+  double hand_label_snap_px = 4.0;
   int threads = 0;  // 0: all cores; the result does not depend on it
   void Check() const;
 };
@@ -78,7 +87,9 @@ struct SessionTracks {
 // Detects and labels the beads of every frame of every camera (BeadDetector,
 // then BeadTracker). Errors (facework::Error): a camera missing from the
 // calibration, unreadable footage, different frame counts (see
-// truncate_to_shortest) or frame rates or clock offsets between cameras.
+// truncate_to_shortest) or frame rates or clock offsets between cameras,
+// hand labels of a frame the footage lacks or that name no bead detection
+// (SnapHandLabels).
 // Progress: one unit per frame of every camera; cancellable. When given,
 // `on_detections` sees every frame's detections (per camera, in session
 // order) in frame order as each frame is tracked, e.g. to stream them to a

@@ -22,18 +22,6 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// Reads all of text, less surrounding spaces and a leading '+', as a number
-// (double or integer); false if anything is left over or out of range.
-template <typename T>
-bool ParseNumber(std::string_view text, T* value) {
-  text = Trim(text);
-  if (text.empty()) return false;
-  if (text.front() == '+') text.remove_prefix(1);
-  const char* end = text.data() + text.size();
-  const auto result = std::from_chars(text.data(), end, *value);
-  return result.ec == std::errc() && result.ptr == end;
-}
-
 bool IsNaNText(std::string_view text) {
   text = Trim(text);
   if (text.size() != 3) return false;

@@ -13,6 +13,7 @@
 #include "capture/calibration_io.h"
 #include "capture/detection_io.h"
 #include "capture/gap_filling.h"
+#include "capture/hand_labels.h"
 #include "capture/marker_io.h"
 #include "capture/marker_set.h"
 #include "capture/session.h"
@@ -62,6 +63,7 @@ void RunTrack(const CommonOptions& options, const TrackFlags& flags) {
   track.roi = flags.roi;
   track.truncate_to_shortest = flags.truncate;
   track.subpixel_phase.enabled = !flags.no_phase_correction;
+  if (!flags.hand_labels.empty()) track.hand_labels = ReadHandLabels(flags.hand_labels, session);
   const fs::path folder = OutputDir(options, session) / "tracks";
   // Hand corrections are the user's work: tracking again would lose them.
   const fs::path edits = folder / kTrackEditsFile;
@@ -102,7 +104,10 @@ void RunTrack(const CommonOptions& options, const TrackFlags& flags) {
   }
   Say(options,
       StrCat("track: ", tracks.labelled_observations, " of ", tracks.detections, " detections labelled, from frame ",
-             tracks.first_labelled_frame, "; ", ambiguous, " likely swaps and ", tracks.events.size() - ambiguous,
+             tracks.first_labelled_frame,
+             track.hand_labels ? StrCat(" (started from ", track.hand_labels->labels.size(), " hand labels)")
+                               : std::string(" (the gluing chart registered)"),
+             "; ", ambiguous, " likely swaps and ", tracks.events.size() - ambiguous,
              " rejected views reported; sub-pixel phase bias removed for ", corrected, " of ", tables,
              " camera colours (up to ", Fixed(phase_px, 3), " px) -> ", folder.string()));
 }
@@ -439,6 +444,9 @@ void AddCaptureCommands(CLI::App* app) {
                     "Keep the bead centres' sub-pixel phase bias (derived/tracks/subpixel_phase.json)");
     track->add_flag("--discard-edits", flags->discard_edits,
                     "Track again over tracks corrected by hand (fix-tracks); their list becomes edits.discarded.json");
+    track->add_option("--hand-labels", flags->hand_labels,
+                      "Start the labelling from a frame labelled by hand (CSV: frame,camera,bead,u,v) instead of the "
+                      "gluing chart's registration");
     track->callback([options, flags]() { RunTrack(*options, *flags); });
   }
   {

@@ -66,6 +66,7 @@ struct TrackFlags {
   bool truncate = false;             // --truncate-to-shortest
   bool no_phase_correction = false;  // --no-phase-correction
   bool discard_edits = false;        // --discard-edits: track again over hand corrections
+  std::string hand_labels;           // --hand-labels FILE: start from a frame labelled by hand
 };
 void RunTrack(const CommonOptions& options, const TrackFlags& flags);
 void RunTriangulate(const CommonOptions& options);

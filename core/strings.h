@@ -1,7 +1,9 @@
 #ifndef FACEWORK_CORE_STRINGS_H_
 #define FACEWORK_CORE_STRINGS_H_
 
+#include <charconv>
 #include <sstream>
+#include <system_error>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -39,6 +41,18 @@ std::vector<std::string> Split(std::string_view text, char separator);
 // Quotes a string for a message: "name" with control characters escaped, and
 // cut to max_chars with an ellipsis so one bad value cannot flood a message.
 std::string Quote(std::string_view text, size_t max_chars = 60);
+
+// Reads all of text, less surrounding spaces and a leading '+', as a number
+// (double or integer); false if anything is left over or out of range.
+template <typename T>
+bool ParseNumber(std::string_view text, T* value) {
+  text = Trim(text);
+  if (text.empty()) return false;
+  if (text.front() == '+') text.remove_prefix(1);
+  const char* end = text.data() + text.size();
+  const auto result = std::from_chars(text.data(), end, *value);
+  return result.ec == std::errc() && result.ptr == end;
+}
 
 // Formats a double with the shortest representation that reads back exactly.
 std::string FormatDouble(double value);

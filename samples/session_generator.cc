@@ -14,6 +14,7 @@
 #include "core/error.h"
 #include "core/parallel.h"
 #include "core/random.h"
+#include "core/strings.h"
 #include "core/trajectory.h"
 #include "core/trajectory_io.h"
 #include "segmentation/textgrid_io.h"
@@ -44,6 +45,7 @@ enum SeedStream : uint64_t {
   kStreamAudio,
   kStreamTiming,
   kStreamNominal,
+  kStreamClicks,
 };
 
 // One camera's video output: a video file or an image sequence.
@@ -376,6 +378,8 @@ SessionSynthSummary GenerateSession(const fs::path& out, const SessionSynthOptio
   for (int c = 0; c < num_cameras; ++c) {
     WriteTrajectoryBinary(projections[c], truth / "projections" / (cameras[c].id + ".ftraj"));
   }
+  WriteFileAtomically(out / "labels" / "hand_labels.csv",
+                      SimulatedHandLabelsCsv(session, projections, 0, DeriveSeed(seed, kStreamClicks)));
   nlohmann::json poses = {{"format", "facework-board-poses"}, {"format_version", 1}};
   poses["poses"] = nlohmann::json::array();
   for (int p = 0; p < options.board_poses; ++p) {
@@ -398,6 +402,33 @@ SessionSynthSummary GenerateSession(const fs::path& out, const SessionSynthOptio
   summary.num_utterances = static_cast<int>(scripts.size());
   summary.duration_s = clock;
   return summary;
+}
+
+std::string SimulatedHandLabelsCsv(const Session& session, const std::vector<Trajectory>& projections, int64_t frame,
+                                   uint64_t seed) {
+  Rng rng(seed);
+  std::string csv = "# a virtual user's clicks (facework track --hand-labels)\nframe,camera,bead,u,v\n";
+  for (size_t c = 0; c < projections.size(); ++c) {
+    const Trajectory& p = projections[c];
+    const SessionCamera& camera = session.cameras[c];
+    for (size_t b = 0; b < session.beads.size(); ++b) {
+      const int k = 3 * static_cast<int>(b);
+      if (!(p.value(frame, k + 2) >= 0.95)) continue;
+      const Eigen::Vector2d at(p.value(frame, k), p.value(frame, k + 1));
+      bool apart = at.x() >= 8 && at.y() >= 8 && at.x() <= camera.width - 9 && at.y() <= camera.height - 9;
+      for (size_t o = 0; o < session.beads.size() && apart; ++o) {
+        const int m = 3 * static_cast<int>(o);
+        const double reach = session.beads[o].colour == session.beads[b].colour ? 8.0 : 6.5;
+        apart = o == b || !(p.value(frame, m + 2) > 0) ||
+                (Eigen::Vector2d(p.value(frame, m), p.value(frame, m + 1)) - at).norm() >= reach;
+      }
+      if (!apart) continue;
+      const double angle = rng.Uniform(0.0, 2.0 * M_PI);
+      csv += StrCat(frame, ",", camera.id, ",", session.beads[b].id, ",", FormatDouble(at.x() + std::cos(angle)), ",",
+                    FormatDouble(at.y() + std::sin(angle)), "\n");
+    }
+  }
+  return csv;
 }
 
 }  // namespace facework

@@ -4,8 +4,11 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <vector>
 
+#include "capture/session.h"
 #include "core/job.h"
+#include "core/trajectory.h"
 #include "samples/bead_layout.h"
 #include "samples/camera_rig.h"
 #include "samples/utterance_script.h"
@@ -56,7 +59,8 @@ struct SessionSynthSummary {
 // Generates a complete session folder (docs/virtual-speaker.md):
 //   session.json, frames/<cam>/%05d.jpg (or .png, or video/<cam>.avi),
 //   calibration/<cam>/board_%02d.png, audio/session.wav,
-//   labels/<utterance>.TextGrid, derived/,
+//   labels/<utterance>.TextGrid, labels/hand_labels.csv (a virtual user's
+//   clicks on frame 0, SimulatedHandLabelsCsv), derived/,
 // and apart from it, what no processing step may read,
 //   ground_truth/: calibration.json, beads.json, face_rest.obj,
 //   params.ftraj, head_pose.ftraj, beads_world.ftraj, beads_head.ftraj,
@@ -68,6 +72,16 @@ struct SessionSynthSummary {
 // or failed run leaves no partial file under its final name.
 SessionSynthSummary GenerateSession(const std::filesystem::path& out, const SessionSynthOptions& options,
                                     JobControl& job);
+
+// A virtual user's clicks on one frame, as a hand-labels CSV
+// (capture/hand_labels.h): every bead at least 95 % visible in a camera
+// (`projections[c]`: u, v and visible fraction per bead, as ground_truth/
+// projections/ holds them) with no image border and no other bead of its
+// colour within 8 px and none of another colour within 6.5 px (a bead is
+// about 6 px across: one behind or touching another is not clicked), 1 px
+// off its true centre in a random direction drawn from `seed`.
+std::string SimulatedHandLabelsCsv(const Session& session, const std::vector<Trajectory>& projections, int64_t frame,
+                                   uint64_t seed);
 
 }  // namespace facework
 

@@ -26,6 +26,12 @@ if [[ -n "${RIVAL:-}" ]]; then
   "$FACEWORK" fix-tracks --session "$OUT/session" --out "$FIXED" --swap "$CAMERA:$BEAD:$RIVAL:$FRAME-$((FRAME + 9))"
   "$FACEWORK" triangulate --session "$OUT/session" --out "$FIXED"
 fi
+# Tracking started from a frame labelled by hand instead of from the gluing
+# chart: the virtual user's clicks on frame 0 (labels/hand_labels.csv), into
+# a folder of its own.
+HAND="$OUT/session/derived_hand"
+rm -rf "$HAND"
+"$FACEWORK" track --session "$OUT/session" --out "$HAND" --hand-labels "$OUT/session/labels/hand_labels.csv"
 # The HMM stage on the corpus: the phasing loop, then synthesis evaluated,
 # with plain MLPG and with global variance.
 "$FACEWORK" phase "$OUT/corpus" --models "$OUT/corpus/models"
@@ -45,4 +51,5 @@ cat <<SUMMARY
      head pose, fitted mesh, model:      head_pose.ftraj face_fitted.obj model.json
      articulation (model-based):         articulation/<utterance>.csv, mesh/frame_*.obj
    a hand correction of the tracks, on a copy: $OUT/session/derived_fixed/ (tracks/edits.json)
+   tracks started from hand labels:   $OUT/session/derived_hand/tracks/ (from labels/hand_labels.csv)
 SUMMARY

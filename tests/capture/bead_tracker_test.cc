@@ -4,6 +4,9 @@
 
 #include <vector>
 
+#include <Eigen/Geometry>
+
+#include "core/error.h"
 #include "core/random.h"
 #include "tests/capture/test_rig.h"
 
@@ -150,6 +153,96 @@ TEST(BeadTrackerTest, ReportsLikelySwapsAndLeavesHiddenBeadsAsGaps) {
   }
   EXPECT_TRUE(swap_reported);
   EXPECT_EQ(wrong, 0) << "of " << labelled;
+}
+
+// The rest positions moved by a small rotation about the vertical and a
+// drift, frame by frame.
+std::vector<Eigen::Vector3d> Moved(const std::vector<Eigen::Vector3d>& rest, int64_t f) {
+  const Eigen::Matrix3d r = Eigen::AngleAxisd(0.003 * f, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  std::vector<Eigen::Vector3d> x;
+  for (const Eigen::Vector3d& p : rest) x.push_back(r * p + Eigen::Vector3d(0.0004 * f, 0.0002 * f, 0));
+  return x;
+}
+
+// A chart that does not fit the face (the places of the first colour's beads
+// passed round among them) mislabels them when the labelling starts from its
+// registration; started from a frame labelled by hand, every bead is labelled
+// right, those left out of the hand labels too (their chart places are
+// right).
+TEST(BeadTrackerTest, StartsFromAFrameLabelledByHandWhereTheChartDoesNotFit) {
+  const std::vector<Camera> cameras = MakeRig();
+  const std::vector<Eigen::Vector3d> rest = RestPositions();
+  std::vector<TrackedBeadSpec> specs = Specs(rest);
+  std::vector<int> first_colour;
+  for (size_t b = 0; b < specs.size(); ++b) {
+    if (specs[b].colour == 0) first_colour.push_back(static_cast<int>(b));
+  }
+  for (size_t i = 0; i < first_colour.size(); ++i) {
+    specs[first_colour[i]].chart_m = rest[first_colour[(i + 1) % first_colour.size()]];
+  }
+  const auto wrong_labels = [&](const FrameLabels& labels, int64_t* labelled) {
+    int wrong = 0;
+    for (size_t c = 0; c < cameras.size(); ++c) {
+      for (size_t b = 0; b < specs.size(); ++b) {
+        if (labels.labels[c][b] < 0) continue;
+        ++*labelled;
+        wrong += labels.labels[c][b] != static_cast<int>(b);  // Detect() keeps bead order
+      }
+    }
+    return wrong;
+  };
+  const int left_out[] = {1, 2};
+  for (const bool by_hand : {false, true}) {
+    BeadTracker tracker(cameras, specs, {});
+    Rng rng(9);
+    int64_t labelled = 0, wrong = 0, missing = 0;
+    for (int64_t f = 0; f < 20; ++f) {
+      const std::vector<std::vector<BeadDetection>> found = Detect(cameras, Moved(rest, f), specs, &rng);
+      FrameLabels labels;
+      if (f == 0 && by_hand) {
+        std::vector<std::vector<int>> given(cameras.size(), std::vector<int>(specs.size(), -1));
+        for (size_t c = 0; c < cameras.size(); ++c) {
+          for (size_t b = 0; b < specs.size(); ++b) given[c][b] = static_cast<int>(b);
+          for (const int b : left_out) given[c][b] = -1;
+        }
+        labels = tracker.TrackFromLabels(f, found, given);
+        ASSERT_TRUE(tracker.initial_registration().has_value());
+        EXPECT_EQ(tracker.initial_registration()->num_paired, static_cast<int>(specs.size()) - 2);
+      } else {
+        labels = tracker.Track(f, found);
+      }
+      ASSERT_TRUE(labels.labelled);
+      wrong += wrong_labels(labels, &labelled);
+      for (size_t c = 0; c < cameras.size() && f > 0; ++c) {
+        for (size_t b = 0; b < specs.size(); ++b) missing += labels.labels[c][b] < 0;
+      }
+    }
+    if (by_hand) {
+      EXPECT_EQ(wrong, 0) << "of " << labelled;
+      EXPECT_EQ(missing, 0);
+    } else {
+      EXPECT_GT(wrong, 0) << "the permuted chart should mislabel its beads";
+    }
+  }
+}
+
+TEST(BeadTrackerTest, LabelsByHandThatCannotStartAreErrors) {
+  const std::vector<Camera> cameras = MakeRig();
+  const std::vector<Eigen::Vector3d> rest = RestPositions();
+  const std::vector<TrackedBeadSpec> specs = Specs(rest);
+  Rng rng(3);
+  const std::vector<std::vector<BeadDetection>> found = Detect(cameras, rest, specs, &rng);
+  std::vector<std::vector<int>> given(cameras.size(), std::vector<int>(specs.size(), -1));
+  // Two beads in every camera and a third in one camera only: two triangulate.
+  for (size_t c = 0; c < cameras.size(); ++c) given[c][0] = 0, given[c][1] = 1;
+  given[0][2] = 2;
+  BeadTracker tracker(cameras, specs, {});
+  EXPECT_THROW(tracker.TrackFromLabels(0, found, given), Error);
+  given[1][2] = 2;
+  given[1][3] = 2;  // bead 3's label names bead 2's detection, of another colour
+  EXPECT_THROW(tracker.TrackFromLabels(0, found, given), Error);
+  given[1][3] = -1;
+  EXPECT_TRUE(tracker.TrackFromLabels(0, found, given).labelled);
 }
 
 }  // namespace

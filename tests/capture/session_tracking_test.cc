@@ -10,6 +10,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/strings.h"
 #include "core/trajectory_io.h"
 #include "samples/session_generator.h"
 
@@ -44,40 +45,53 @@ std::vector<Trajectory> TrueProjections(const Session& session) {
   return truth;
 }
 
-TEST(SessionTrackingTest, LabelsWithoutIdentityErrorsAndTriangulatesToTheTruth) {
-  const Session session = LoadSession(Generated());
-  TrackSessionOptions options;
-  options.threads = 2;
-  const SessionTracks tracks = TrackSession(session, TrueCalibration(), options);
-  EXPECT_EQ(tracks.first_labelled_frame, 0);
+// Labelled samples of the frames from `first` on against the true
+// projections: within 2 px of their bead (right), or nearer to another bead
+// of its colour, within 2 px of it (an identity error); and the samples of
+// beads at least half visible.
+struct LabelCounts {
+  int64_t labelled = 0, wrong = 0, right = 0, visible = 0;
+};
+LabelCounts CountLabels(const Session& session, const SessionTracks& tracks, int64_t first) {
   const std::vector<Trajectory> truth = TrueProjections(session);
   const int num_beads = static_cast<int>(session.beads.size());
-  int64_t labelled = 0, wrong = 0, visible = 0, right = 0;
+  LabelCounts n;
   for (size_t c = 0; c < truth.size(); ++c) {
-    for (int64_t f = 0; f < truth[c].num_frames(); ++f) {
+    for (int64_t f = first; f < truth[c].num_frames(); ++f) {
       for (int b = 0; b < num_beads; ++b) {
-        visible += truth[c].value(f, 3 * b + 2) >= 0.5;
+        n.visible += truth[c].value(f, 3 * b + 2) >= 0.5;
         if (!tracks.tracks[c].IsValid(f, 3 * b)) continue;
-        ++labelled;
+        ++n.labelled;
         const Eigen::Vector2d p(tracks.tracks[c].value(f, 3 * b), tracks.tracks[c].value(f, 3 * b + 1));
         const Eigen::Vector2d own(truth[c].value(f, 3 * b), truth[c].value(f, 3 * b + 1));
         if ((p - own).norm() <= 2.0) {
-          ++right;
+          ++n.right;
           continue;
         }
         for (int k = 0; k < num_beads; ++k) {
           const Eigen::Vector2d other(truth[c].value(f, 3 * k), truth[c].value(f, 3 * k + 1));
           if (k != b && session.beads[k].colour == session.beads[b].colour && (p - other).norm() < (p - own).norm() &&
               (p - other).norm() <= 2.0) {
-            ++wrong;
+            ++n.wrong;
             break;
           }
         }
       }
     }
   }
-  EXPECT_LE(wrong, labelled / 1000) << wrong << " identity errors in " << labelled;
-  EXPECT_GT(right, 0.85 * visible);
+  return n;
+}
+
+TEST(SessionTrackingTest, LabelsWithoutIdentityErrorsAndTriangulatesToTheTruth) {
+  const Session session = LoadSession(Generated());
+  TrackSessionOptions options;
+  options.threads = 2;
+  const SessionTracks tracks = TrackSession(session, TrueCalibration(), options);
+  EXPECT_EQ(tracks.first_labelled_frame, 0);
+  const LabelCounts n = CountLabels(session, tracks, 0);
+  const int num_beads = static_cast<int>(session.beads.size());
+  EXPECT_LE(n.wrong, n.labelled / 1000) << n.wrong << " identity errors in " << n.labelled;
+  EXPECT_GT(n.right, 0.85 * n.visible);
 
   const MarkerSet points = TriangulateTracks(session, TrueCalibration(), tracks.tracks, {}, 2);
   const Trajectory world = ReadTrajectory(Generated() / "ground_truth" / "beads_world.ftraj");
@@ -229,6 +243,49 @@ TEST(SessionTrackingTest, RemovesTheSubpixelPhaseBiasOfTheCentres) {
   }
   EXPECT_EQ(found_in_detections, labelled);
   EXPECT_GT(moved, labelled / 2);
+}
+
+// A virtual user's clicks on frame 4 (beads well visible and apart, 1 px off
+// their centres): the labelling starts there, without identity errors; the
+// frames before are left unlabelled.
+TEST(SessionTrackingTest, StartsFromAFrameLabelledByHand) {
+  const Session session = LoadSession(Generated());
+  const std::vector<Trajectory> truth = TrueProjections(session);
+  const int num_beads = static_cast<int>(session.beads.size());
+  constexpr int64_t kFrame = 4;
+  TrackSessionOptions options;
+  options.threads = 2;
+  options.hand_labels = ParseHandLabels(SimulatedHandLabelsCsv(session, truth, kFrame, 5), "hand.csv", session);
+  ASSERT_GT(options.hand_labels->labels.size(), session.beads.size());
+  const SessionTracks tracks = TrackSession(session, TrueCalibration(), options);
+  EXPECT_EQ(tracks.first_labelled_frame, kFrame);
+  for (size_t c = 0; c < truth.size(); ++c) {
+    for (int64_t f = 0; f < kFrame; ++f) {
+      for (int b = 0; b < num_beads; ++b) EXPECT_FALSE(tracks.tracks[c].IsValid(f, 3 * b)) << "frame " << f;
+    }
+  }
+  const LabelCounts n = CountLabels(session, tracks, kFrame);
+  EXPECT_LE(n.wrong, n.labelled / 1000) << n.wrong << " identity errors in " << n.labelled;
+  EXPECT_GT(n.right, 0.85 * n.visible);
+
+  // A click where no bead of its colour is; labels of a frame past the end.
+  options.hand_labels = ParseHandLabels(StrCat("frame,camera,bead,u,v\n", kFrame, ",", session.cameras[0].id, ",",
+                                               session.beads[0].id, ",2,2\n"),
+                                        "hand.csv", session);
+  try {
+    TrackSession(session, TrueCalibration(), options);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("hand.csv:2: bead " + session.beads[0].id, 0), 0u) << e.what();
+    EXPECT_NE(std::string(e.what()).find("detected within 4 px"), std::string::npos) << e.what();
+  }
+  options.hand_labels->frame = truth[0].num_frames();
+  try {
+    TrackSession(session, TrueCalibration(), options);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("hand.csv: labels of frame"), std::string::npos) << e.what();
+  }
 }
 
 TEST(SessionTrackingTest, BadInputIsNamed) {
