@@ -289,6 +289,22 @@ TEST_F(FittingCli, RunGivesArticulationAndMeshes) {
   EXPECT_EQ(ReadTrajectory(cam1), tracked);
   EXPECT_FALSE(fs::exists(derived / "tracks" / "edits.json"));
   EXPECT_TRUE(fs::exists(derived / "tracks" / "edits.discarded.json"));
+  // track --hand-labels: from the virtual user's clicks, into a folder of its
+  // own; a malformed file is named with its line.
+  const fs::path hand_out = *dir_ / "derived_hand";
+  const RunResult hand = RunFacework("track --hand-labels " + (*dir_ / "labels" / "hand_labels.csv").string() +
+                                     " --out " + hand_out.string() + session_flag);
+  ASSERT_EQ(hand.status, 0) << hand.out;
+  EXPECT_NE(hand.out.find("from frame 0 (started from "), std::string::npos) << hand.out;
+  EXPECT_TRUE(fs::exists(hand_out / "tracks" / "cam1.ftraj"));
+  const fs::path bad_labels = *dir_ / "bad_labels.csv";
+  WriteFileAtomically(bad_labels, "frame,camera,bead,u,v\n0,cam1,nobead,10,10\n");
+  const RunResult bad_hand =
+      RunFacework("track --hand-labels " + bad_labels.string() + " --out " + hand_out.string() + session_flag);
+  EXPECT_EQ(bad_hand.status, 1);
+  EXPECT_NE(bad_hand.out.find(bad_labels.string() + ":2: bead \"nobead\" is not a bead of the session"),
+            std::string::npos)
+      << bad_hand.out;
 
   // fit --mesh: another generic mesh (CANDIDE-3's .wfm, when ../shared has
   // it), or a malformed OBJ named with its line.
