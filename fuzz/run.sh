@@ -11,8 +11,8 @@ SECONDS_PER_TARGET=${1:-60}
 shift || true
 TARGETS=("$@")
 if ((${#TARGETS[@]} == 0)); then
-  TARGETS=(textgrid htk_label mlf eaf tiers_csv tiers_json trajectory c3d trc detections htk_mmf htk_parameters
-    hmm_binary trees)
+  TARGETS=(textgrid htk_label mlf eaf tiers_csv tiers_json trajectory c3d trc detections hand_labels htk_mmf
+    htk_parameters hmm_binary trees)
 fi
 BUILD=${FUZZ_BUILD_DIR:-build-fuzz}
 command -v clang++ >/dev/null || { echo "fuzz: clang++ not found: apt-get install clang (libFuzzer comes with it)" >&2; exit 1; }
