@@ -152,9 +152,9 @@ class BeadTracker {
   // frame's unlabelled multi-view points, as Initialise does, was tried: on
   // the sample session it paired none, the beads left out being the ones
   // that touch others.) The frame is then tracked as any other, from there
-  // on. Error (facework::Error) when fewer than three
-  // beads triangulate from the given views, or a given detection is out of
-  // range or of another colour than its bead. Must come before any Track.
+  // on. Error (facework::Error) when fewer than three beads triangulate from
+  // the given views, or a given detection is out of range or of another
+  // colour than its bead. Only before the labelling has started.
   FrameLabels TrackFromLabels(int64_t frame, const std::vector<std::vector<BeadDetection>>& detections,
                               const std::vector<std::vector<int>>& given);
 
