@@ -153,25 +153,12 @@ SessionTracks TrackSession(const Session& session, const Calibration& calibratio
   const std::vector<SubpixelPhaseHistogram> camera_phases(2 * num_colours,
                                                           SubpixelPhaseHistogram(options.subpixel_phase));
   std::vector<std::vector<SubpixelPhaseHistogram>> phases(num_cameras, camera_phases);
-  const auto record = [&](int64_t f, const std::vector<std::vector<BeadDetection>>& found) {
-    if (on_detections) on_detections(f, found);
-    const HandLabels* hand = options.hand_labels ? &*options.hand_labels : nullptr;
-    FrameLabels labels;
-    if (hand && f < hand->frame) {  // before the labelled frame: unlabelled
-      labels.labels.assign(num_cameras, std::vector<int>(beads.size(), -1));
-    } else if (hand && f == hand->frame) {
-      const std::vector<std::vector<int>> given = SnapHandLabels(*hand, session, found, options.hand_label_snap_px);
-      try {
-        labels = tracker.TrackFromLabels(f, found, given);
-      } catch (const Error& e) {
-        throw Error(StrCat(hand->source, ": ", e.what()));
-      }
-    } else {
-      labels = tracker.Track(f, found);
+  // One frame's labels into the tracks and the phase histograms.
+  const auto store = [&](int64_t f, const std::vector<std::vector<BeadDetection>>& found, const FrameLabels& labels) {
+    if (labels.labelled && (out.first_labelled_frame < 0 || f < out.first_labelled_frame)) {
+      out.first_labelled_frame = f;
     }
-    if (labels.labelled && out.first_labelled_frame < 0) out.first_labelled_frame = f;
     for (int c = 0; c < num_cameras; ++c) {
-      out.detections += static_cast<int64_t>(found[c].size());
       for (size_t b = 0; b < beads.size(); ++b) {
         const int d = labels.labels[c][b];
         if (d < 0) continue;
@@ -181,6 +168,33 @@ SessionTracks TrackSession(const Session& session, const Calibration& calibratio
         out.tracks[c].Set(f, 3 * static_cast<int>(b) + 1, found[c][d].centre_px.y());
         out.tracks[c].Set(f, 3 * static_cast<int>(b) + 2, found[c][d].confidence);
       }
+    }
+  };
+  // Labels given by hand: forwards from their frame as it comes, and
+  // backwards from it once every frame is read, by a second tracker over the
+  // detections of the earlier frames (kept until then).
+  const HandLabels* hand = options.hand_labels ? &*options.hand_labels : nullptr;
+  std::vector<std::vector<std::vector<BeadDetection>>> earlier;  // frames [0, hand->frame)
+  std::vector<std::vector<BeadDetection>> at_hand;                // the labelled frame's detections
+  std::vector<std::vector<int>> given;                            // its labels, as detection indices
+  const auto start_from_hand = [&](BeadTracker* t, int64_t f, const std::vector<std::vector<BeadDetection>>& found) {
+    try {
+      return t->TrackFromLabels(f, found, given);
+    } catch (const Error& e) {
+      throw Error(StrCat(hand->source, ": ", e.what()));
+    }
+  };
+  const auto record = [&](int64_t f, const std::vector<std::vector<BeadDetection>>& found) {
+    if (on_detections) on_detections(f, found);
+    for (int c = 0; c < num_cameras; ++c) out.detections += static_cast<int64_t>(found[c].size());
+    if (hand && f < hand->frame) {
+      earlier.push_back(found);
+    } else if (hand && f == hand->frame) {
+      given = SnapHandLabels(*hand, session, found, options.hand_label_snap_px);
+      at_hand = found;
+      store(f, found, start_from_hand(&tracker, f, found));
+    } else {
+      store(f, found, tracker.Track(f, found));
     }
     job.Advance(num_cameras);
   };
@@ -218,6 +232,17 @@ SessionTracks TrackSession(const Session& session, const Calibration& calibratio
     }
   }
   out.events = tracker.events();
+  if (hand && hand->frame > 0) {
+    BeadTracker backwards(cameras, beads, options.tracker);
+    start_from_hand(&backwards, hand->frame, at_hand);
+    for (int64_t f = hand->frame - 1; f >= 0; --f) {
+      job.ThrowIfCancelled();
+      store(f, earlier[f], backwards.Track(f, earlier[f]));
+    }
+    out.events.insert(out.events.end(), backwards.events().begin(), backwards.events().end());
+    std::stable_sort(out.events.begin(), out.events.end(),
+                     [](const TrackingEvent& a, const TrackingEvent& b) { return a.frame < b.frame; });
+  }
   // The phase bias shows only over many frames, so it is removed once they
   // are all tracked (labelling does not need a tenth of a pixel).
   for (int c = 0; c < num_cameras; ++c) {

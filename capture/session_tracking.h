@@ -50,8 +50,11 @@ struct TrackSessionOptions {
   // A frame labelled by hand (capture/hand_labels.h): the labelling starts
   // there (BeadTracker::TrackFromLabels, each click taken to the nearest
   // detection of its bead's colour within `hand_label_snap_px`) instead of at
-  // the first frame the gluing chart registers to; earlier frames are left
-  // unlabelled.
+  // the first frame the gluing chart registers to, and goes forwards from it
+  // and backwards to frame 0 (a second tracker, over the earlier frames'
+  // detections, which are kept in memory until every frame is read: about
+  // 30 kB a frame with 4 cameras; those frames are detected in full, not in
+  // ROI windows).
   std::optional<HandLabels> hand_labels;
   double hand_label_snap_px = 4.0;
   int threads = 0;  // 0: all cores; the result does not depend on it

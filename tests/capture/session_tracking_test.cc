@@ -246,8 +246,8 @@ TEST(SessionTrackingTest, RemovesTheSubpixelPhaseBiasOfTheCentres) {
 }
 
 // A virtual user's clicks on frame 4 (beads well visible and apart, 1 px off
-// their centres): the labelling starts there, without identity errors; the
-// frames before are left unlabelled.
+// their centres): the labelling starts there and goes both ways, without
+// identity errors.
 TEST(SessionTrackingTest, StartsFromAFrameLabelledByHand) {
   const Session session = LoadSession(Generated());
   const std::vector<Trajectory> truth = TrueProjections(session);
@@ -258,15 +258,24 @@ TEST(SessionTrackingTest, StartsFromAFrameLabelledByHand) {
   options.hand_labels = ParseHandLabels(SimulatedHandLabelsCsv(session, truth, kFrame, 5), "hand.csv", session);
   ASSERT_GT(options.hand_labels->labels.size(), session.beads.size());
   const SessionTracks tracks = TrackSession(session, TrueCalibration(), options);
-  EXPECT_EQ(tracks.first_labelled_frame, kFrame);
+  // Labelled backwards to frame 0 as well.
+  EXPECT_EQ(tracks.first_labelled_frame, 0);
   for (size_t c = 0; c < truth.size(); ++c) {
     for (int64_t f = 0; f < kFrame; ++f) {
-      for (int b = 0; b < num_beads; ++b) EXPECT_FALSE(tracks.tracks[c].IsValid(f, 3 * b)) << "frame " << f;
+      int labelled_here = 0;
+      for (int b = 0; b < num_beads; ++b) labelled_here += tracks.tracks[c].IsValid(f, 3 * b);
+      EXPECT_GT(labelled_here, num_beads / 2) << "camera " << c << " frame " << f;
     }
   }
-  const LabelCounts n = CountLabels(session, tracks, kFrame);
+  const LabelCounts n = CountLabels(session, tracks, 0);
   EXPECT_LE(n.wrong, n.labelled / 1000) << n.wrong << " identity errors in " << n.labelled;
   EXPECT_GT(n.right, 0.85 * n.visible);
+  // The same on one thread.
+  TrackSessionOptions one = options;
+  one.threads = 1;
+  const SessionTracks again = TrackSession(session, TrueCalibration(), one);
+  for (size_t c = 0; c < truth.size(); ++c) EXPECT_EQ(again.tracks[c], tracks.tracks[c]) << "camera " << c;
+  EXPECT_EQ(again.events.size(), tracks.events.size());
 
   // A click where no bead of its colour is; labels of a frame past the end.
   options.hand_labels = ParseHandLabels(StrCat("frame,camera,bead,u,v\n", kFrame, ",", session.cameras[0].id, ",",
