@@ -85,6 +85,12 @@ void RunTrack(const CommonOptions& options, const TrackFlags& flags) {
                      for (size_t c = 0; c < found.size(); ++c) writers[c]->Add(f, found[c]);
                    });
   step.Finish();
+  if (tracks.first_labelled_frame < 0) {  // nothing written: the .fdet files are discarded unclosed
+    throw Error(StrCat((session.directory / "session.json").string(),
+                       ": no frame was labelled: the gluing chart (the beads' \"nominal_m\") registered to the beads "
+                       "seen in no frame; expected a chart that fits this face to a few mm, or a frame labelled by "
+                       "hand (--hand-labels FILE.csv, docs/formats.md)"));
+  }
   // The detections were written raw: their centres get the tracks' phase correction now.
   for (size_t c = 0; c < writers.size(); ++c) {
     writers[c]->Close([&](const BeadDetection& d) { return tracks.CorrectedCentre(static_cast<int>(c), d); });

@@ -359,6 +359,28 @@ TEST_F(FittingCli, BadCaptureInputIsOneLine) {
   EXPECT_NE(truncated.out.find("00007.jpg: truncated image"), std::string::npos) << truncated.out;
   WriteFileAtomically(copy / "frames" / "cam2" / "00007.jpg", frame);
 
+  // A gluing chart that fits nothing (each bead given another's place): no
+  // frame is labelled, which is an error that points to the hand labels;
+  // started from them, tracking works.
+  const std::string session_text = ReadFile(copy / "session.json");
+  nlohmann::json scrambled = nlohmann::json::parse(session_text);
+  nlohmann::json& beads = scrambled["beads"];
+  const nlohmann::json first_place = beads[0]["nominal_m"];
+  for (size_t b = 0; b + 1 < beads.size(); ++b) {
+    beads[b]["nominal_m"] = beads[(b * 37 + 11) % beads.size()]["nominal_m"];
+  }
+  beads[beads.size() - 1]["nominal_m"] = first_place;
+  WriteFileAtomically(copy / "session.json", scrambled.dump(1));
+  const RunResult unlabelled = RunFacework("track --quiet" + session);
+  EXPECT_EQ(unlabelled.status, 1);
+  EXPECT_TRUE(one_line(unlabelled)) << unlabelled.out;
+  EXPECT_NE(unlabelled.out.find("no frame was labelled"), std::string::npos) << unlabelled.out;
+  EXPECT_NE(unlabelled.out.find("--hand-labels"), std::string::npos) << unlabelled.out;
+  const RunResult by_hand =
+      RunFacework("track --quiet --hand-labels " + (copy / "labels" / "hand_labels.csv").string() + session);
+  EXPECT_EQ(by_hand.status, 0) << by_hand.out;
+  WriteFileAtomically(copy / "session.json", session_text);
+
   nlohmann::json json = nlohmann::json::parse(ReadFile(copy / "session.json"));
   const int64_t count = json["cameras"][3]["images"]["count"];
   json["cameras"][3]["images"]["count"] = count - 5;
