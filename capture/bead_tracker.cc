@@ -104,12 +104,12 @@ FrameLabels BeadTracker::TrackFromLabels(int64_t frame, const std::vector<std::v
   FACEWORK_CHECK(!labelled_);
   FACEWORK_CHECK_EQ(static_cast<int>(detections.size()), num_cameras);
   FACEWORK_CHECK_EQ(static_cast<int>(given.size()), num_cameras);
+  for (const std::vector<int>& camera : given) FACEWORK_CHECK_EQ(static_cast<int>(camera.size()), num_beads);
   std::vector<std::optional<TriangulatedPoint>> points(num_beads);
   std::vector<Eigen::Vector3d> chart, positions;
   for (int b = 0; b < num_beads; ++b) {
     std::vector<PointObservation> views;
     for (int c = 0; c < num_cameras; ++c) {
-      FACEWORK_CHECK_EQ(static_cast<int>(given[c].size()), num_beads);
       const int d = given[c][b];
       if (d < 0) continue;
       if (d >= static_cast<int>(detections[c].size()) || detections[c][d].colour != beads_[b].colour) {

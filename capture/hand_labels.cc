@@ -13,21 +13,11 @@ namespace {
 
 constexpr char kHeader[] = "frame,camera,bead,u,v";
 
-int IndexOf(const std::vector<std::string>& ids, const std::string& id) {
-  for (size_t i = 0; i < ids.size(); ++i) {
-    if (ids[i] == id) return static_cast<int>(i);
-  }
-  return -1;
-}
-
 }  // namespace
 
 HandLabels ParseHandLabels(std::string_view text, const std::string& source, const Session& session) {
   HandLabels out;
   out.source = source;
-  std::vector<std::string> camera_ids;
-  for (const SessionCamera& c : session.cameras) camera_ids.push_back(c.id);
-  const std::vector<std::string> bead_ids = session.BeadIds();
   std::map<std::pair<int, int>, int> line_of;  // (camera, bead) -> line
   bool header = false, any = false;
   int line_number = 0;
@@ -55,14 +45,17 @@ HandLabels ParseHandLabels(std::string_view text, const std::string& source, con
     }
     HandLabel label;
     label.line = line_number;
-    label.camera = IndexOf(camera_ids, std::string(Trim(fields[1])));
-    if (label.camera < 0) {
+    const SessionCamera* found = session.FindCamera(std::string(Trim(fields[1])));
+    if (found == nullptr) {
+      std::vector<std::string> camera_ids;
+      for (const SessionCamera& c : session.cameras) camera_ids.push_back(c.id);
       throw Error(StrCat(where, "camera ", Quote(Trim(fields[1])), " is not a camera of the session (",
                          Join(camera_ids, ", "), ")"));
     }
-    label.bead = IndexOf(bead_ids, std::string(Trim(fields[2])));
+    label.camera = static_cast<int>(found - session.cameras.data());
+    label.bead = session.BeadIndex(std::string(Trim(fields[2])));
     if (label.bead < 0) throw Error(StrCat(where, "bead ", Quote(Trim(fields[2])), " is not a bead of the session"));
-    const SessionCamera& camera = session.cameras[label.camera];
+    const SessionCamera& camera = *found;
     for (int axis = 0; axis < 2; ++axis) {
       double& value = label.pixel[axis];
       const int size = axis == 0 ? camera.width : camera.height;
@@ -74,7 +67,7 @@ HandLabels ParseHandLabels(std::string_view text, const std::string& source, con
     }
     const auto [it, inserted] = line_of.emplace(std::make_pair(label.camera, label.bead), line_number);
     if (!inserted) {
-      throw Error(StrCat(where, "bead ", bead_ids[label.bead], " is labelled in camera ", camera.id, " already (line ",
+      throw Error(StrCat(where, "bead ", session.beads[label.bead].id, " is labelled in camera ", camera.id, " already (line ",
                          it->second, ")"));
     }
     out.frame = frame;

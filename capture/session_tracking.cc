@@ -177,9 +177,9 @@ SessionTracks TrackSession(const Session& session, const Calibration& calibratio
   std::vector<std::vector<std::vector<BeadDetection>>> earlier;  // frames [0, hand->frame)
   std::vector<std::vector<BeadDetection>> at_hand;                // the labelled frame's detections
   std::vector<std::vector<int>> given;                            // its labels, as detection indices
-  const auto start_from_hand = [&](BeadTracker* t, int64_t f, const std::vector<std::vector<BeadDetection>>& found) {
+  const auto start_from_hand = [&](BeadTracker* t, const std::vector<std::vector<BeadDetection>>& found) {
     try {
-      return t->TrackFromLabels(f, found, given);
+      return t->TrackFromLabels(hand->frame, found, given);
     } catch (const Error& e) {
       throw Error(StrCat(hand->source, ": ", e.what()));
     }
@@ -192,7 +192,7 @@ SessionTracks TrackSession(const Session& session, const Calibration& calibratio
     } else if (hand && f == hand->frame) {
       given = SnapHandLabels(*hand, session, found, options.hand_label_snap_px);
       at_hand = found;
-      store(f, found, start_from_hand(&tracker, f, found));
+      store(f, found, start_from_hand(&tracker, found));
     } else {
       store(f, found, tracker.Track(f, found));
     }
@@ -234,7 +234,7 @@ SessionTracks TrackSession(const Session& session, const Calibration& calibratio
   out.events = tracker.events();
   if (hand && hand->frame > 0) {
     BeadTracker backwards(cameras, beads, options.tracker);
-    start_from_hand(&backwards, hand->frame, at_hand);
+    start_from_hand(&backwards, at_hand);
     for (int64_t f = hand->frame - 1; f >= 0; --f) {
       job.ThrowIfCancelled();
       store(f, earlier[f], backwards.Track(f, earlier[f]));

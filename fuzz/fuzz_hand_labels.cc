@@ -1,36 +1,17 @@
 // libFuzzer target: the hand-labels CSV reader on arbitrary text, against a
-// small session (two 640x480 cameras, three beads of two colours), then the
-// snap of its clicks to a few detections. It must answer with labels that
-// name a session camera and bead, a finite pixel inside the image, each
-// (camera, bead) once, or with a facework::Error.
+// small session (tests/capture/small_session.h), then the snap of its
+// clicks to a few detections. It must answer with labels that name a
+// session camera and bead, a finite pixel inside the image, each (camera,
+// bead) once, or with a facework::Error.
 #include <cmath>
 #include <set>
 #include <utility>
 
 #include "capture/hand_labels.h"
 #include "fuzz/fuzz_common.h"
+#include "tests/capture/small_session.h"
 
 namespace {
-
-facework::Session SmallSession() {
-  facework::Session s;
-  for (const char* id : {"cam0", "cam1"}) {
-    facework::SessionCamera c;
-    c.id = id;
-    c.fps = 50;
-    c.width = 640;
-    c.height = 480;
-    s.cameras.push_back(c);
-  }
-  s.palette = {{"blue", {0, 0, 255}}, {"green", {0, 255, 0}}};
-  for (const char* id : {"b000", "b001", "b002"}) {
-    facework::BeadSpec b;
-    b.id = id;
-    b.colour = s.beads.size() == 1 ? "green" : "blue";
-    s.beads.push_back(b);
-  }
-  return s;
-}
 
 facework::BeadDetection At(double u, double v, int colour) {
   facework::BeadDetection d;

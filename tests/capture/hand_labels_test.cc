@@ -6,31 +6,10 @@
 #include <vector>
 
 #include "core/error.h"
+#include "tests/capture/small_session.h"
 
 namespace facework {
 namespace {
-
-// Two 640x480 cameras and three beads of two colours.
-Session SmallSession() {
-  Session s;
-  for (const char* id : {"cam0", "cam1"}) {
-    SessionCamera c;
-    c.id = id;
-    c.fps = 50;
-    c.width = 640;
-    c.height = 480;
-    s.cameras.push_back(c);
-  }
-  s.palette = {{"blue", {0, 0, 255}}, {"green", {0, 255, 0}}};
-  for (const auto& [id, colour] :
-       std::vector<std::pair<std::string, std::string>>{{"b000", "blue"}, {"b001", "green"}, {"b002", "blue"}}) {
-    BeadSpec b;
-    b.id = id;
-    b.colour = colour;
-    s.beads.push_back(b);
-  }
-  return s;
-}
 
 std::string ErrorOf(const std::string& text) {
   try {
