@@ -191,6 +191,7 @@ void LoadBeadModel(const Args& args, Corpus* corpus) {
 // the beads of the generated and of the original parameters [mm].
 struct SetErrors {
   std::vector<double> per_utterance;
+  std::vector<double> per_utterance_mm;  // with a bead model
   double rmse = 0;
   double bead_rms_mm = std::numeric_limits<double>::quiet_NaN();
 };
@@ -211,7 +212,9 @@ SetErrors Evaluate(const std::vector<CorpusUtterance>& utterances, PhasedModels 
     if (corpus.beads) {
       Eigen::MatrixXd generated, original;
       ValidFrameValues(u.data, r.parameters, corpus.bead_columns, &generated, &original);
-      bead_total += std::pow(BeadDistanceRms(*corpus.beads, generated, original), 2) * static_cast<double>(frames);
+      const double mm = 1000 * BeadDistanceRms(*corpus.beads, generated, original);
+      e.per_utterance_mm.push_back(mm);
+      bead_total += mm * mm * static_cast<double>(frames);
       bead_frames += frames;
     }
     double s = 0;
@@ -222,7 +225,7 @@ SetErrors Evaluate(const std::vector<CorpusUtterance>& utterances, PhasedModels 
     count += n;
   }
   e.rmse = std::sqrt(total / static_cast<double>(count));
-  if (bead_frames > 0) e.bead_rms_mm = 1000 * std::sqrt(bead_total / static_cast<double>(bead_frames));
+  if (bead_frames > 0) e.bead_rms_mm = std::sqrt(bead_total / static_cast<double>(bead_frames));
   return e;
 }
 
@@ -637,24 +640,27 @@ int Run(int argc, char** argv) {
   // Summary against the targets, for the default run (CD, predicted lags).
   const PhasingTrainingResult& main = results[0];
   std::printf("\n== targets (default: CD models, gestural boundaries = acoustic + predicted lags) ==\n");
-  for (size_t r = 0; r < runs.size(); ++r) {
-    const double gain = 1 - curves[r].test.back() / curves[r].test.front();
+  // One verdict line: the pooled figures and the paired tests over the test
+  // utterances' own figures.
+  auto verdict = [](const std::string& what, double acoustic, double phased, const std::vector<double>& per_acoustic,
+                    const std::vector<double>& per_phased, int decimals) {
+    const double gain = 1 - phased / acoustic;
     double t = 0;
-    const double p_t = PairedTTest(test_acoustic[r].per_utterance, test_phased[r].per_utterance, &t);
-    const double p_w = WilcoxonSignedRank(test_acoustic[r].per_utterance, test_phased[r].per_utterance);
+    const double p_t = PairedTTest(per_acoustic, per_phased, &t);
+    const double p_w = WilcoxonSignedRank(per_acoustic, per_phased);
     int better = 0;
-    for (size_t i = 0; i < test_acoustic[r].per_utterance.size(); ++i) {
-      better += test_phased[r].per_utterance[i] < test_acoustic[r].per_utterance[i];
-    }
-    std::printf("%-20s test RMSE acoustic %.5f -> phased %.5f: %5.1f %% lower (target >= 15 %%: %s); %d/%zu "
-                "utterances better; paired t = %.2f, p = %.2g; Wilcoxon exact p = %.3g (target p < 0.01: %s)\n",
-                runs[r].name.c_str(), curves[r].test.front(), curves[r].test.back(), 100 * gain,
-                gain >= 0.15 ? "met" : "NOT met", better, test_acoustic[r].per_utterance.size(), t, p_t, p_w,
-                p_t < 0.01 ? "met" : "NOT met");
+    for (size_t i = 0; i < per_acoustic.size(); ++i) better += per_phased[i] < per_acoustic[i];
+    std::printf("%-30s acoustic %.*f -> phased %.*f: %5.1f %% lower (target >= 15 %%: %s); %d/%zu utterances "
+                "better; paired t = %.2f, p = %.2g; Wilcoxon exact p = %.3g (target p < 0.01: %s)\n",
+                what.c_str(), decimals, acoustic, decimals, phased, 100 * gain, gain >= 0.15 ? "met" : "NOT met",
+                better, per_acoustic.size(), t, p_t, p_w, p_t < 0.01 ? "met" : "NOT met");
+  };
+  for (size_t r = 0; r < runs.size(); ++r) {
+    verdict(runs[r].name + " test RMSE", curves[r].test.front(), curves[r].test.back(),
+            test_acoustic[r].per_utterance, test_phased[r].per_utterance, 5);
     if (corpus.beads) {
-      std::printf("%-20s   on the beads: acoustic %.3f mm -> phased %.3f mm (%.1f %% lower)\n", "",
-                  test_acoustic[r].bead_rms_mm, test_phased[r].bead_rms_mm,
-                  100 * (1 - test_phased[r].bead_rms_mm / test_acoustic[r].bead_rms_mm));
+      verdict("  on the beads [mm]", test_acoustic[r].bead_rms_mm, test_phased[r].bead_rms_mm,
+              test_acoustic[r].per_utterance_mm, test_phased[r].per_utterance_mm, 3);
     }
   }
   {

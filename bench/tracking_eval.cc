@@ -12,14 +12,15 @@
 //   - throughput of the stage: track (read + detect + label) and triangulate.
 // With the estimated calibration (derived/calibration.json, computed here if
 // absent) and with the true one, to tell calibration from triangulation.
-// With --clicks FRAME, the estimated calibration's tracking is run a second
-// time, started from a frame labelled by hand instead of from the chart
-// (capture/hand_labels.h), from a virtual user's clicks
-// (SimulatedHandLabelsCsv: beads well visible and apart, 1 px off).
+// With --clicks FRAME[,FRAME...], the estimated calibration's tracking is run
+// a second time, started from frames labelled by hand instead of from the
+// chart (capture/hand_labels.h), from a virtual user's clicks
+// (SimulatedHandLabelsCsv: beads well visible and apart, 1 px off, on every
+// frame listed).
 // --chart-noise MM moves every bead's chart place by that much in
 // a random direction (a chart that fits this face less well), for both runs.
 //   bench_tracking_eval [--session DIR] [--roi] [--threads N] [--estimated-only]
-//                       [--separation PX] [--area-fraction F] [--clicks FRAME]
+//                       [--separation PX] [--area-fraction F] [--clicks FRAME[,FRAME...]]
 //                       [--chart-noise MM]
 #include <algorithm>
 #include <cmath>
@@ -51,6 +52,7 @@ namespace {
 struct IdentityScore {
   int64_t labelled = 0, correct = 0, wrong = 0, other = 0, visible = 0;
   std::vector<int64_t> wrong_of_bead, other_of_bead;
+  std::vector<int64_t> first_wrong, last_wrong;  // per bead, frames (-1: none)
 };
 
 // The beads most often wrong or off (> 2 px), with both counts.
@@ -61,9 +63,11 @@ void PrintMostOftenWrong(const Session& session, const IdentityScore& id) {
   std::printf("  most often wrong or off:");
   for (size_t k = 0; k < std::min<size_t>(6, worst.size()); ++k) {
     const BeadSpec& bead = session.beads[worst[k].second];
-    std::printf(" %s %s (%lld+%lld)", bead.id.c_str(), bead.name.c_str(),
-                static_cast<long long>(id.wrong_of_bead[worst[k].second]),
-                static_cast<long long>(id.other_of_bead[worst[k].second]));
+    const int b = worst[k].second;
+    std::printf(" %s %s (%lld+%lld%s)", bead.id.c_str(), bead.name.c_str(),
+                static_cast<long long>(id.wrong_of_bead[b]), static_cast<long long>(id.other_of_bead[b]),
+                id.first_wrong[b] < 0 ? ""
+                                      : StrCat(", wrong in frames ", id.first_wrong[b], "-", id.last_wrong[b]).c_str());
   }
   std::printf("\n");
 }
@@ -75,6 +79,8 @@ IdentityScore ScoreIdentities(const Session& session, const std::vector<Trajecto
   const int num_beads = static_cast<int>(session.beads.size());
   s.wrong_of_bead.assign(num_beads, 0);
   s.other_of_bead.assign(num_beads, 0);
+  s.first_wrong.assign(num_beads, -1);
+  s.last_wrong.assign(num_beads, -1);
   for (size_t c = 0; c < tracks.size(); ++c) {
     for (int64_t f = 0; f < tracks[c].num_frames(); ++f) {
       for (int b = 0; b < num_beads; ++b) {
@@ -100,6 +106,8 @@ IdentityScore ScoreIdentities(const Session& session, const std::vector<Trajecto
         } else if (nearest_other < own && nearest_other <= 2.0) {
           ++s.wrong;
           ++s.wrong_of_bead[b];
+          if (s.first_wrong[b] < 0 || f < s.first_wrong[b]) s.first_wrong[b] = f;
+          s.last_wrong[b] = std::max(s.last_wrong[b], f);
         } else {
           ++s.other;
           ++s.other_of_bead[b];
@@ -268,7 +276,7 @@ int main(int argc, char** argv) {
   fs::path session_dir;
   TrackSessionOptions options;
   bool estimated_only = false;
-  int64_t clicks_frame = -1;
+  std::vector<int64_t> click_frames;
   double chart_noise_m = 0.0;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -278,7 +286,9 @@ int main(int argc, char** argv) {
     if (a == "--separation" && i + 1 < argc) options.tracker.min_separation_px = std::stod(argv[++i]);
     if (a == "--area-fraction" && i + 1 < argc) options.tracker.min_area_fraction = std::stod(argv[++i]);
     if (a == "--estimated-only") estimated_only = true;
-    if (a == "--clicks" && i + 1 < argc) clicks_frame = std::stoll(argv[++i]);
+    if (a == "--clicks" && i + 1 < argc) {
+      for (const std::string& f : Split(argv[++i], ',')) click_frames.push_back(std::stoll(f));
+    }
     if (a == "--chart-noise" && i + 1 < argc) chart_noise_m = 1e-3 * std::stod(argv[++i]);
   }
   try {
@@ -336,15 +346,22 @@ int main(int argc, char** argv) {
                   static_cast<long long>(ambiguous), static_cast<long long>(rejected));
 
       PrintMostOftenWrong(session, id);
-      if (!true_calibration && clicks_frame >= 0) {
+      if (!true_calibration && !click_frames.empty()) {
         TrackSessionOptions by_hand = options;
-        by_hand.hand_labels =
-            ParseHandLabels(SimulatedHandLabelsCsv(session, truth, clicks_frame, 11), "simulated clicks", session);
+        std::string csv;
+        for (const int64_t f : click_frames) {
+          const std::string clicks = SimulatedHandLabelsCsv(session, truth, f, 11);
+          const size_t header = clicks.find("frame,camera,bead,u,v\n");
+          csv += csv.empty() ? clicks : clicks.substr(header == std::string::npos ? 0 : header + 22);  // one header
+        }
+        by_hand.hand_labels = ParseHandLabels(csv, "simulated clicks", session);
         const SessionTracks hand_tracks = TrackSession(session, calibration, by_hand);
         const IdentityScore h = ScoreIdentities(session, hand_tracks.tracks, truth);
-        std::printf("  started from %zu clicks on frame %lld instead (simulated, 1 px off): labelled from frame "
+        std::string listed;
+        for (const int64_t f : click_frames) listed += StrCat(listed.empty() ? "" : ", ", f);
+        std::printf("  started from %zu clicks on frame%s %s instead (simulated, 1 px off): labelled from frame "
                     "%lld, identity errors %lld (%.3f %%), neither bead %.3f %%, coverage %.2f %%\n",
-                    by_hand.hand_labels->labels.size(), static_cast<long long>(clicks_frame),
+                    by_hand.hand_labels->labels.size(), click_frames.size() > 1 ? "s" : "", listed.c_str(),
                     static_cast<long long>(hand_tracks.first_labelled_frame), static_cast<long long>(h.wrong),
                     100.0 * h.wrong / std::max<int64_t>(1, h.labelled),
                     100.0 * h.other / std::max<int64_t>(1, h.labelled),

@@ -104,19 +104,14 @@ FrameLabels BeadTracker::TrackFromLabels(int64_t frame, const std::vector<std::v
   FACEWORK_CHECK(!labelled_);
   FACEWORK_CHECK_EQ(static_cast<int>(detections.size()), num_cameras);
   FACEWORK_CHECK_EQ(static_cast<int>(given.size()), num_cameras);
-  for (const std::vector<int>& camera : given) FACEWORK_CHECK_EQ(static_cast<int>(camera.size()), num_beads);
+  CheckGiven(frame, detections, given);
   std::vector<std::optional<TriangulatedPoint>> points(num_beads);
   std::vector<Eigen::Vector3d> chart, positions;
   for (int b = 0; b < num_beads; ++b) {
     std::vector<PointObservation> views;
     for (int c = 0; c < num_cameras; ++c) {
       const int d = given[c][b];
-      if (d < 0) continue;
-      if (d >= static_cast<int>(detections[c].size()) || detections[c][d].colour != beads_[b].colour) {
-        throw Error(StrCat("labels given for frame ", frame, ": bead ", b, " in camera ", c, " names detection ", d,
-                           ", which is out of range or of another colour"));
-      }
-      views.push_back({c, detections[c][d].centre_px});
+      if (d >= 0) views.push_back({c, detections[c][d].centre_px});
     }
     if (views.size() < 2) continue;
     points[b] = TriangulatePoint(cameras_, views, options_.triangulation);
@@ -150,7 +145,24 @@ FrameLabels BeadTracker::TrackFromLabels(int64_t frame, const std::vector<std::v
   head_.rms_m = std::sqrt(sum2 / static_cast<double>(positions.size()));
   initial_ = head_;
   labelled_ = true;
-  return Track(frame, detections);
+  return Track(frame, detections, &given);
+}
+
+void BeadTracker::CheckGiven(int64_t frame, const std::vector<std::vector<BeadDetection>>& detections,
+                             const std::vector<std::vector<int>>& given) const {
+  const int num_beads = static_cast<int>(beads_.size());
+  FACEWORK_CHECK_EQ(given.size(), cameras_.size());
+  for (size_t c = 0; c < given.size(); ++c) {
+    FACEWORK_CHECK_EQ(static_cast<int>(given[c].size()), num_beads);
+    for (int b = 0; b < num_beads; ++b) {
+      const int d = given[c][b];
+      if (d < 0) continue;
+      if (d >= static_cast<int>(detections[c].size()) || detections[c][d].colour != beads_[b].colour) {
+        throw Error(StrCat("labels given for frame ", frame, ": bead ", b, " in camera ", c, " names detection ", d,
+                           ", which is out of range or of another colour"));
+      }
+    }
+  }
 }
 
 void BeadTracker::UpdateHead(const std::vector<std::optional<TriangulatedPoint>>& points) {
@@ -187,10 +199,15 @@ void BeadTracker::UpdateHead(const std::vector<std::optional<TriangulatedPoint>>
   }
 }
 
-FrameLabels BeadTracker::Track(int64_t frame, const std::vector<std::vector<BeadDetection>>& detections) {
+FrameLabels BeadTracker::Track(int64_t frame, const std::vector<std::vector<BeadDetection>>& detections,
+                               const std::vector<std::vector<int>>* given) {
   const int num_cameras = static_cast<int>(cameras_.size());
   const int num_beads = static_cast<int>(beads_.size());
   FACEWORK_CHECK_EQ(static_cast<int>(detections.size()), num_cameras);
+  if (given) CheckGiven(frame, detections, *given);
+  const auto given_of = [&](int c, int b) { return given ? (*given)[c][b] : -1; };
+  // Beads given far from their prediction: their motion starts afresh.
+  std::vector<char> restart(num_beads, 0);
   FrameLabels out;
   out.labels.assign(num_cameras, std::vector<int>(num_beads, -1));
   out.points.assign(num_beads, std::nullopt);
@@ -267,12 +284,20 @@ FrameLabels BeadTracker::Track(int64_t frame, const std::vector<std::vector<Bead
         if (close(b, k)) merged[b] = merged[k] = 1;
       }
     }
+    // Detections given by hand go to their beads, outside the assignment.
+    std::vector<char> given_detection(found.size(), 0);
     for (int b = 0; b < num_beads; ++b) {
-      if (!pixel_of_bead[b]) continue;
+      const int d = given_of(c, b);
+      if (d < 0) continue;
+      given_detection[d] = 1;
+      if (!pixel_of_bead[b] || (found[d].centre_px - *pixel_of_bead[b]).norm() >= gate_of_bead[b]) restart[b] = 1;
+    }
+    for (int b = 0; b < num_beads; ++b) {
+      if (!pixel_of_bead[b] || given_of(c, b) >= 0) continue;
       const Eigen::Vector2d pixel = *pixel_of_bead[b];
       const double gate = gate_of_bead[b];
       for (size_t d = 0; d < found.size(); ++d) {
-        if (found[d].colour != beads_[b].colour) continue;
+        if (found[d].colour != beads_[b].colour || given_detection[d]) continue;
         const double r = (found[d].centre_px - pixel).norm();
         if (r >= gate) continue;
         edges.push_back({b, static_cast<int>(d), (r / gate) * (r / gate)});
@@ -314,11 +339,12 @@ FrameLabels BeadTracker::Track(int64_t frame, const std::vector<std::vector<Bead
       }
     }
     for (int b = 0; b < num_beads; ++b) {
+      if (given_of(c, b) >= 0) labels[b] = given_of(c, b);
       if (labels[b] < 0) continue;
       const double area = found[labels[b]].area_px;
       double& usual = state_[b].usual_area_px[c];
       usual = std::max(area, 0.995 * usual);
-      if (merged[b] || area < options_.min_area_fraction * usual) labels[b] = -1;
+      if (given_of(c, b) < 0 && (merged[b] || area < options_.min_area_fraction * usual)) labels[b] = -1;
     }
     out.labels[c] = labels;
   }
@@ -337,11 +363,11 @@ FrameLabels BeadTracker::Track(int64_t frame, const std::vector<std::vector<Bead
         return all;
       }();
       for (int c = 0; c < num_cameras; ++c) {
-        if ((rejected & (1u << c)) == 0) continue;
+        if ((rejected & (1u << c)) == 0 || given_of(c, b) >= 0) continue;
         out.labels[c][b] = -1;
         events_.push_back({TrackingEvent::Kind::kRejectedView, frame, c, b, -1});
       }
-    } else if (views.size() == 1 && !state_[b].last) {
+    } else if (views.size() == 1 && !state_[b].last && given_of(views[0].camera, b) < 0) {
       out.labels[views[0].camera][b] = -1;  // one loose view: a gap rather than a guess
     }
   }
@@ -363,6 +389,13 @@ FrameLabels BeadTracker::Track(int64_t frame, const std::vector<std::vector<Bead
     if (out.points[b]) {
       s.last = out.points[b]->position_m;
       s.in_chart = chart_from_world * (*s.last - head_.translation);
+    }
+    bool is_given = false;
+    for (int c = 0; c < num_cameras; ++c) is_given |= given_of(c, b) >= 0;
+    if (is_given && out.points[b]) beads_[b].chart_m = *s.in_chart;  // its own place
+    if (restart[b]) {
+      s.previous.reset();
+      for (int c = 0; c < num_cameras; ++c) s.previous_px[c] = Eigen::Vector2d::Constant(NAN);
     }
   }
   return out;

@@ -140,8 +140,16 @@ class BeadTracker {
  public:
   BeadTracker(std::vector<Camera> cameras, std::vector<TrackedBeadSpec> beads, BeadTrackerOptions options);
 
-  // Labels frame `frame` from detections[c], camera c's detections.
-  FrameLabels Track(int64_t frame, const std::vector<std::vector<BeadDetection>>& detections);
+  // Labels frame `frame` from detections[c], camera c's detections. With
+  // `given` (as TrackFromLabels', labels given by hand for this frame), the
+  // given labels win: each given detection goes to its bead, which takes no
+  // other in that camera, and neither the swap check nor the triangulation's
+  // view selection removes it. A given bead that triangulates becomes its
+  // own reference from there (its chart place replaced by where it was
+  // labelled), and one given far from its prediction (a correction) starts
+  // its motion afresh.
+  FrameLabels Track(int64_t frame, const std::vector<std::vector<BeadDetection>>& detections,
+                    const std::vector<std::vector<int>>* given = nullptr);
   // Starts the labelling at a frame labelled by hand instead of the chart's
   // registration: given[c][b] is the index into detections[c] of bead b, or
   // -1. Each bead given in two or more cameras is triangulated and becomes
@@ -154,7 +162,8 @@ class BeadTracker {
   // that touch others.) The frame is then tracked as any other, from there
   // on. Error (facework::Error) when fewer than three beads triangulate from
   // the given views, or a given detection is out of range or of another
-  // colour than its bead. Only before the labelling has started.
+  // colour than its bead. Only before the labelling has started. The given
+  // labels win in this frame (Track's `given`).
   FrameLabels TrackFromLabels(int64_t frame, const std::vector<std::vector<BeadDetection>>& detections,
                               const std::vector<std::vector<int>>& given);
 
@@ -190,6 +199,9 @@ class BeadTracker {
   // labelled there in the last two frames; else nullopt.
   static std::optional<Eigen::Vector2d> TrackedPixel(const BeadState& s, size_t c);
   bool Initialise(int64_t frame, const std::vector<std::vector<BeadDetection>>& detections);
+  // Error unless every given label names a detection of its bead's colour.
+  void CheckGiven(int64_t frame, const std::vector<std::vector<BeadDetection>>& detections,
+                  const std::vector<std::vector<int>>& given) const;
   void UpdateHead(const std::vector<std::optional<TriangulatedPoint>>& points);
 
   std::vector<Camera> cameras_;

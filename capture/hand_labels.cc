@@ -1,7 +1,9 @@
 #include "capture/hand_labels.h"
 
+#include <algorithm>
 #include <cmath>
 #include <map>
+#include <tuple>
 #include <utility>
 
 #include "core/atomic_file.h"
@@ -18,8 +20,8 @@ constexpr char kHeader[] = "frame,camera,bead,u,v";
 HandLabels ParseHandLabels(std::string_view text, const std::string& source, const Session& session) {
   HandLabels out;
   out.source = source;
-  std::map<std::pair<int, int>, int> line_of;  // (camera, bead) -> line
-  bool header = false, any = false;
+  std::map<std::tuple<int64_t, int, int>, int> line_of;  // (frame, camera, bead) -> line
+  bool header = false;
   int line_number = 0;
   for (const std::string& raw : Split(text, '\n')) {
     ++line_number;
@@ -39,11 +41,8 @@ HandLabels ParseHandLabels(std::string_view text, const std::string& source, con
     if (!ParseNumber(fields[0], &frame) || frame < 0) {
       throw Error(StrCat(where, "frame ", Quote(fields[0]), " is not a frame number (an integer >= 0)"));
     }
-    if (any && frame != out.frame) {
-      throw Error(StrCat(where, "frame ", frame, ", but earlier labels are of frame ", out.frame,
-                         "; expected one labelled frame"));
-    }
     HandLabel label;
+    label.frame = frame;
     label.line = line_number;
     const SessionCamera* found = session.FindCamera(std::string(Trim(fields[1])));
     if (found == nullptr) {
@@ -65,30 +64,37 @@ HandLabels ParseHandLabels(std::string_view text, const std::string& source, con
                            size - 0.5, "]"));
       }
     }
-    const auto [it, inserted] = line_of.emplace(std::make_pair(label.camera, label.bead), line_number);
+    const auto [it, inserted] = line_of.emplace(std::make_tuple(frame, label.camera, label.bead), line_number);
     if (!inserted) {
-      throw Error(StrCat(where, "bead ", session.beads[label.bead].id, " is labelled in camera ", camera.id, " already (line ",
-                         it->second, ")"));
+      throw Error(StrCat(where, "bead ", session.beads[label.bead].id, " is labelled in camera ", camera.id,
+                         " of frame ", frame, " already (line ", it->second, ")"));
     }
-    out.frame = frame;
     out.labels.push_back(label);
-    any = true;
   }
   if (!header) throw Error(StrCat(source, ": empty; expected the header \"", kHeader, "\" and labels"));
-  if (!any) throw Error(StrCat(source, ": no labels after the header; expected rows of ", kHeader));
+  if (out.labels.empty()) throw Error(StrCat(source, ": no labels after the header; expected rows of ", kHeader));
   return out;
+}
+
+std::vector<int64_t> HandLabels::Frames() const {
+  std::vector<int64_t> frames;
+  for (const HandLabel& label : labels) frames.push_back(label.frame);
+  std::sort(frames.begin(), frames.end());
+  frames.erase(std::unique(frames.begin(), frames.end()), frames.end());
+  return frames;
 }
 
 HandLabels ReadHandLabels(const std::filesystem::path& path, const Session& session) {
   return ParseHandLabels(ReadFile(path), path.string(), session);
 }
 
-std::vector<std::vector<int>> SnapHandLabels(const HandLabels& hand, const Session& session,
+std::vector<std::vector<int>> SnapHandLabels(const HandLabels& hand, int64_t frame, const Session& session,
                                              const std::vector<std::vector<BeadDetection>>& found, double snap_px) {
   FACEWORK_CHECK_EQ(found.size(), session.cameras.size());
   std::vector<std::vector<int>> labels(found.size(), std::vector<int>(session.beads.size(), -1));
   std::map<std::pair<int, int>, const HandLabel*> taken;  // (camera, detection) -> its label
   for (const HandLabel& label : hand.labels) {
+    if (label.frame != frame) continue;
     const BeadSpec& bead = session.beads[label.bead];
     const int colour = session.PaletteIndex(bead.colour);
     const std::vector<BeadDetection>& candidates = found[label.camera];
@@ -103,7 +109,7 @@ std::vector<std::vector<int>> SnapHandLabels(const HandLabels& hand, const Sessi
     }
     const std::string where =
         StrCat(hand.source, ":", label.line, ": bead ", bead.id, " in camera ", session.cameras[label.camera].id,
-               " at (", label.pixel.x(), ", ", label.pixel.y(), ") in frame ", hand.frame);
+               " at (", label.pixel.x(), ", ", label.pixel.y(), ") in frame ", frame);
     if (best < 0) {
       throw Error(
           StrCat(where, ": no ", bead.colour, " bead detected within ", snap_px, " px; expected a click on the bead"));

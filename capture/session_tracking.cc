@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <functional>
+#include <map>
 #include <memory>
 #include <optional>
 #include <sstream>
@@ -67,6 +69,89 @@ int64_t CommonFrameCount(const Session& session, const std::vector<std::unique_p
   return shortest;
 }
 
+// The backward pass that labelling from frames labelled by hand adds to the
+// forward one, and how the two are merged. The labelled frames are F0 < ...
+// < Fn (`frames`); the forward pass started at F0 and was corrected at each
+// later Fk (Track's `given`). The backward pass mirrors it: it starts at Fn
+// from the forward labels there and runs down to frame 0, corrected at each
+// earlier Fk. In frame f a bead takes the labels of the pass anchored nearer
+// on a hand label of that bead: the forward one where the bead was labelled
+// by hand in a frame at or before f no farther than the next frame that
+// labels it (or where no frame labels it at all), the backward one
+// otherwise, and always before F0. A detection two beads would then share
+// is a gap in both. `forwards[f - F0]` are the forward labels of frames
+// F0..Fn and `kept[f]` the detections of frames 0..Fn; the forward pass's
+// events in `events` are swapped for the backward pass's where those labels
+// are used. `store` receives every frame 0..Fn once.
+void MergeBackwardPass(const std::vector<Camera>& cameras, const std::vector<TrackedBeadSpec>& beads,
+                       const BeadTrackerOptions& options, const std::string& source,
+                       const std::vector<int64_t>& frames,
+                       const std::vector<std::vector<std::vector<BeadDetection>>>& kept,
+                       const std::vector<FrameLabels>& forwards,
+                       const std::map<int64_t, std::vector<std::vector<int>>>& given, JobControl& job,
+                       std::vector<TrackingEvent>* events,
+                       const std::function<void(int64_t, const FrameLabels&)>& store) {
+  const int num_cameras = static_cast<int>(cameras.size());
+  const int num_beads = static_cast<int>(beads.size());
+  const int64_t first = frames.front(), last = frames.back();
+  // labelled_at[b]: the frames that label bead b by hand (in some camera).
+  std::vector<std::vector<int64_t>> labelled_at(num_beads);
+  for (const int64_t f : frames) {
+    for (int b = 0; b < num_beads; ++b) {
+      bool here = false;
+      for (const std::vector<int>& camera : given.at(f)) here |= camera[b] >= 0;
+      if (here) labelled_at[b].push_back(f);
+    }
+  }
+  const auto forwards_wins = [&](int64_t f, int b) {
+    if (f < first) return false;
+    const std::vector<int64_t>& at = labelled_at[b];
+    const auto next = std::upper_bound(at.begin(), at.end(), f);
+    if (next == at.end()) return true;
+    return next != at.begin() && f - *(next - 1) <= *next - f;
+  };
+  std::vector<TrackingEvent> merged;
+  for (const TrackingEvent& e : *events) {
+    if (forwards_wins(e.frame, e.bead)) merged.push_back(e);
+  }
+  BeadTracker backwards(cameras, beads, options);
+  try {
+    backwards.TrackFromLabels(last, kept[last], forwards[last - first].labels);
+  } catch (const Error& e) {
+    throw Error(StrCat(source, ": ", e.what()));
+  }
+  store(last, forwards[last - first]);
+  for (int64_t f = last - 1; f >= 0; --f) {
+    job.ThrowIfCancelled();
+    const auto by_hand = given.find(f);
+    FrameLabels labels = backwards.Track(f, kept[f], by_hand != given.end() ? &by_hand->second : nullptr);
+    if (f >= first) {
+      const FrameLabels& forward = forwards[f - first];
+      for (int c = 0; c < num_cameras; ++c) {
+        std::vector<int>& camera = labels.labels[c];
+        for (int b = 0; b < num_beads; ++b) {
+          if (forwards_wins(f, b)) camera[b] = forward.labels[c][b];
+        }
+        std::vector<int> claims(kept[f][c].size(), 0);
+        for (const int d : camera) {
+          if (d >= 0) ++claims[d];
+        }
+        for (int& d : camera) {
+          if (d >= 0 && claims[d] > 1) d = -1;
+        }
+      }
+      labels.labelled = true;
+    }
+    store(f, labels);
+  }
+  for (const TrackingEvent& e : backwards.events()) {
+    if (e.frame < last && !forwards_wins(e.frame, e.bead)) merged.push_back(e);
+  }
+  std::stable_sort(merged.begin(), merged.end(),
+                   [](const TrackingEvent& a, const TrackingEvent& b) { return a.frame < b.frame; });
+  *events = std::move(merged);
+}
+
 const char* KindName(TrackingEvent::Kind kind) {
   return kind == TrackingEvent::Kind::kAmbiguous ? "ambiguous" : "rejected_view";
 }
@@ -117,9 +202,10 @@ SessionTracks TrackSession(const Session& session, const Calibration& calibratio
     readers.push_back(std::make_unique<FrameReader>(session, c.footage, StrCat("camera ", c.id), c.width, c.height));
   }
   const int64_t num_frames = CommonFrameCount(session, readers, options.truncate_to_shortest);
-  if (options.hand_labels && options.hand_labels->frame >= num_frames) {
-    throw Error(StrCat(options.hand_labels->source, ": labels of frame ", options.hand_labels->frame,
-                       ", but the footage has ", num_frames, " frames (0 to ", num_frames - 1, ")"));
+  const std::vector<int64_t> hand_frames = options.hand_labels ? options.hand_labels->Frames() : std::vector<int64_t>();
+  if (!hand_frames.empty() && hand_frames.back() >= num_frames) {
+    throw Error(StrCat(options.hand_labels->source, ": labels of frame ", hand_frames.back(), ", but the footage has ",
+                       num_frames, " frames (0 to ", num_frames - 1, ")"));
   }
 
   // Each camera's colour model from its first frames (a reader of its own,
@@ -170,16 +256,22 @@ SessionTracks TrackSession(const Session& session, const Calibration& calibratio
       }
     }
   };
-  // Labels given by hand: forwards from their frame as it comes, and
-  // backwards from it once every frame is read, by a second tracker over the
-  // detections of the earlier frames (kept until then).
+  // Labels given by hand: forwards from their first frame as it comes, the
+  // later labelled frames correcting it (Track's `given`); then backwards
+  // from the last labelled frame to frame 0 by a second tracker over the
+  // detections kept until then (MergeBackwardPass).
   const HandLabels* hand = options.hand_labels ? &*options.hand_labels : nullptr;
-  std::vector<std::vector<std::vector<BeadDetection>>> earlier;  // frames [0, hand->frame)
-  std::vector<std::vector<BeadDetection>> at_hand;                // the labelled frame's detections
-  std::vector<std::vector<int>> given;                            // its labels, as detection indices
-  const auto start_from_hand = [&](BeadTracker* t, const std::vector<std::vector<BeadDetection>>& found) {
+  std::vector<std::vector<std::vector<BeadDetection>>> kept;  // frames [0, last labelled frame]
+  std::vector<FrameLabels> forwards_kept;                      // the forward labels of frames [first, last labelled]
+  std::map<int64_t, std::vector<std::vector<int>>> given;      // labelled frame -> its labels, as detection indices
+  const auto snap = [&](int64_t f,
+                        const std::vector<std::vector<BeadDetection>>& found) -> const std::vector<std::vector<int>>& {
+    return given.emplace(f, SnapHandLabels(*hand, f, session, found, options.hand_label_snap_px)).first->second;
+  };
+  const auto start_from_hand = [&](BeadTracker* t, int64_t f, const std::vector<std::vector<BeadDetection>>& found,
+                                   const std::vector<std::vector<int>>& labels) {
     try {
-      return t->TrackFromLabels(hand->frame, found, given);
+      return t->TrackFromLabels(f, found, labels);
     } catch (const Error& e) {
       throw Error(StrCat(hand->source, ": ", e.what()));
     }
@@ -187,14 +279,21 @@ SessionTracks TrackSession(const Session& session, const Calibration& calibratio
   const auto record = [&](int64_t f, const std::vector<std::vector<BeadDetection>>& found) {
     if (on_detections) on_detections(f, found);
     for (int c = 0; c < num_cameras; ++c) out.detections += static_cast<int64_t>(found[c].size());
-    if (hand && f < hand->frame) {
-      earlier.push_back(found);
-    } else if (hand && f == hand->frame) {
-      given = SnapHandLabels(*hand, session, found, options.hand_label_snap_px);
-      at_hand = found;
-      store(f, found, start_from_hand(&tracker, found));
-    } else {
+    if (!hand) {
       store(f, found, tracker.Track(f, found));
+    } else if (f < hand_frames.front()) {
+      kept.push_back(found);
+    } else {
+      const bool labelled_here = std::binary_search(hand_frames.begin(), hand_frames.end(), f);
+      const std::vector<std::vector<int>>* here = labelled_here ? &snap(f, found) : nullptr;
+      FrameLabels labels = f == hand_frames.front() ? start_from_hand(&tracker, f, found, *here)
+                                                    : tracker.Track(f, found, here);
+      if (f <= hand_frames.back()) {
+        kept.push_back(found);
+        forwards_kept.push_back(std::move(labels));
+      } else {
+        store(f, found, labels);
+      }
     }
     job.Advance(num_cameras);
   };
@@ -221,7 +320,9 @@ SessionTracks TrackSession(const Session& session, const Calibration& calibratio
   } else {
     for (int64_t f = 0; f < num_frames; ++f) {
       job.ThrowIfCancelled();
-      const bool full = !tracker.labelled() || f % options.roi_refresh_frames == 0;
+      // Labelled frames are detected whole, for the clicks to find their beads.
+      const bool full = !tracker.labelled() || f % options.roi_refresh_frames == 0 ||
+                        std::binary_search(hand_frames.begin(), hand_frames.end(), f);
       const std::vector<std::vector<cv::Rect>> rois = tracker.PredictRois(options.roi_windows);
       std::vector<std::vector<BeadDetection>> found(num_cameras);
       ParallelFor(0, num_cameras, threads, [&](int64_t c) {
@@ -232,16 +333,10 @@ SessionTracks TrackSession(const Session& session, const Calibration& calibratio
     }
   }
   out.events = tracker.events();
-  if (hand && hand->frame > 0) {
-    BeadTracker backwards(cameras, beads, options.tracker);
-    start_from_hand(&backwards, at_hand);
-    for (int64_t f = hand->frame - 1; f >= 0; --f) {
-      job.ThrowIfCancelled();
-      store(f, earlier[f], backwards.Track(f, earlier[f]));
-    }
-    out.events.insert(out.events.end(), backwards.events().begin(), backwards.events().end());
-    std::stable_sort(out.events.begin(), out.events.end(),
-                     [](const TrackingEvent& a, const TrackingEvent& b) { return a.frame < b.frame; });
+  if (hand) {
+    job.ThrowIfCancelled();
+    MergeBackwardPass(cameras, beads, options.tracker, hand->source, hand_frames, kept, forwards_kept, given, job,
+                      &out.events, [&](int64_t f, const FrameLabels& labels) { store(f, kept[f], labels); });
   }
   // The phase bias shows only over many frames, so it is removed once they
   // are all tracked (labelling does not need a tenth of a pixel).

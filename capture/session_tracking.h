@@ -47,14 +47,17 @@ struct TrackSessionOptions {
   // from the labelled centres over the session and removed from the tracks
   // and detections (capture/subpixel_phase.h); enabled by default.
   SubpixelPhaseOptions subpixel_phase;
-  // A frame labelled by hand (capture/hand_labels.h): the labelling starts
-  // there (BeadTracker::TrackFromLabels, each click taken to the nearest
+  // Frames labelled by hand (capture/hand_labels.h): the labelling starts at
+  // the first (BeadTracker::TrackFromLabels, each click taken to the nearest
   // detection of its bead's colour within `hand_label_snap_px`) instead of at
-  // the first frame the gluing chart registers to, and goes forwards from it
-  // and backwards to frame 0 (a second tracker, over the earlier frames'
-  // detections, which are kept in memory until every frame is read: about
-  // 30 kB a frame with 4 cameras; those frames are detected in full, not in
-  // ROI windows).
+  // the first frame the gluing chart registers to, and goes forwards from
+  // it, each later labelled frame correcting it (BeadTracker::Track's
+  // `given`); then a second tracker goes backwards from the last labelled
+  // frame to frame 0, corrected the same way, over the detections of those
+  // frames, which are kept in memory until every frame is read (about 30 kB
+  // a frame with 4 cameras; labelled frames and those before the first are
+  // detected in full, not in ROI windows). In each frame a bead takes the
+  // labels of the direction whose nearest click on that bead is nearer.
   std::optional<HandLabels> hand_labels;
   double hand_label_snap_px = 4.0;
   int threads = 0;  // 0: all cores; the result does not depend on it

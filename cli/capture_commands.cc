@@ -111,7 +111,9 @@ void RunTrack(const CommonOptions& options, const TrackFlags& flags) {
   Say(options,
       StrCat("track: ", tracks.labelled_observations, " of ", tracks.detections, " detections labelled, from frame ",
              tracks.first_labelled_frame,
-             track.hand_labels ? StrCat(" (started from ", track.hand_labels->labels.size(), " hand labels)")
+             track.hand_labels ? StrCat(" (started from ", track.hand_labels->labels.size(), " hand labels on ",
+                                        track.hand_labels->Frames().size(),
+                                        track.hand_labels->Frames().size() == 1 ? " frame)" : " frames)")
                                : std::string(" (the gluing chart registered)"),
              "; ", ambiguous, " likely swaps and ", tracks.events.size() - ambiguous,
              " rejected views reported; sub-pixel phase bias removed for ", corrected, " of ", tables,
@@ -451,8 +453,8 @@ void AddCaptureCommands(CLI::App* app) {
     track->add_flag("--discard-edits", flags->discard_edits,
                     "Track again over tracks corrected by hand (fix-tracks); their list becomes edits.discarded.json");
     track->add_option("--hand-labels", flags->hand_labels,
-                      "Start the labelling from a frame labelled by hand (CSV: frame,camera,bead,u,v) instead of the "
-                      "gluing chart's registration");
+                      "Start the labelling from frames labelled by hand (CSV: frame,camera,bead,u,v; each labelled "
+                      "frame corrects the tracking) instead of the gluing chart's registration");
     track->callback([options, flags]() { RunTrack(*options, *flags); });
   }
   {

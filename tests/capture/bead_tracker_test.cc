@@ -44,6 +44,20 @@ std::vector<TrackedBeadSpec> Specs(const std::vector<Eigen::Vector3d>& rest) {
   return specs;
 }
 
+// Specs() with the chart places of the first colour's beads passed round
+// among them (bead 0 has bead 4's place, bead 4 bead 8's, ...).
+std::vector<TrackedBeadSpec> PermutedChart(const std::vector<Eigen::Vector3d>& rest) {
+  std::vector<TrackedBeadSpec> specs = Specs(rest);
+  std::vector<int> first_colour;
+  for (size_t b = 0; b < specs.size(); ++b) {
+    if (specs[b].colour == 0) first_colour.push_back(static_cast<int>(b));
+  }
+  for (size_t i = 0; i < first_colour.size(); ++i) {
+    specs[first_colour[i]].chart_m = rest[first_colour[(i + 1) % first_colour.size()]];
+  }
+  return specs;
+}
+
 // Each camera's detections of the beads at x (in bead order, unless
 // `hidden` says otherwise), with 0.05 px of noise.
 std::vector<std::vector<BeadDetection>> Detect(const std::vector<Camera>& cameras,
@@ -172,14 +186,7 @@ std::vector<Eigen::Vector3d> Moved(const std::vector<Eigen::Vector3d>& rest, int
 TEST(BeadTrackerTest, StartsFromAFrameLabelledByHandWhereTheChartDoesNotFit) {
   const std::vector<Camera> cameras = MakeRig();
   const std::vector<Eigen::Vector3d> rest = RestPositions();
-  std::vector<TrackedBeadSpec> specs = Specs(rest);
-  std::vector<int> first_colour;
-  for (size_t b = 0; b < specs.size(); ++b) {
-    if (specs[b].colour == 0) first_colour.push_back(static_cast<int>(b));
-  }
-  for (size_t i = 0; i < first_colour.size(); ++i) {
-    specs[first_colour[i]].chart_m = rest[first_colour[(i + 1) % first_colour.size()]];
-  }
+  const std::vector<TrackedBeadSpec> specs = PermutedChart(rest);
   const auto wrong_labels = [&](const FrameLabels& labels, int64_t* labelled) {
     int wrong = 0;
     for (size_t c = 0; c < cameras.size(); ++c) {
@@ -224,6 +231,47 @@ TEST(BeadTrackerTest, StartsFromAFrameLabelledByHandWhereTheChartDoesNotFit) {
       EXPECT_GT(wrong, 0) << "the permuted chart should mislabel its beads";
     }
   }
+}
+
+// Labels given by hand in a later frame correct the tracker: with the
+// permuted chart and two of its beads left out of the first frame's labels,
+// bead 0 takes bead 4's detection (its chart place is bead 4's); labelling
+// only those two in frame 10 puts them right from there on, and they stay
+// right and labelled.
+TEST(BeadTrackerTest, LaterLabelsByHandCorrectTheTracker) {
+  const std::vector<Camera> cameras = MakeRig();
+  const std::vector<Eigen::Vector3d> rest = RestPositions();
+  const std::vector<TrackedBeadSpec> specs = PermutedChart(rest);
+  constexpr int64_t kCorrection = 10;
+  BeadTracker tracker(cameras, specs, {});
+  Rng rng(9);
+  int64_t wrong_before = 0, wrong_after = 0, missing_after = 0;
+  for (int64_t f = 0; f < 24; ++f) {
+    const std::vector<std::vector<BeadDetection>> found = Detect(cameras, Moved(rest, f), specs, &rng);
+    std::vector<std::vector<int>> given(cameras.size(), std::vector<int>(specs.size(), -1));
+    FrameLabels labels;
+    if (f == 0) {
+      for (size_t c = 0; c < cameras.size(); ++c) {
+        for (size_t b = 0; b < specs.size(); ++b) given[c][b] = b == 0 || b == 4 ? -1 : static_cast<int>(b);
+      }
+      labels = tracker.TrackFromLabels(f, found, given);
+    } else if (f == kCorrection) {
+      for (size_t c = 0; c < cameras.size(); ++c) given[c][0] = 0, given[c][4] = 4;
+      labels = tracker.Track(f, found, &given);
+    } else {
+      labels = tracker.Track(f, found);
+    }
+    for (size_t c = 0; c < cameras.size(); ++c) {
+      for (size_t b = 0; b < specs.size(); ++b) {
+        const int d = labels.labels[c][b];
+        if (d >= 0 && d != static_cast<int>(b)) ++(f < kCorrection ? wrong_before : wrong_after);
+        if (f >= kCorrection + 2 && d < 0) ++missing_after;
+      }
+    }
+  }
+  EXPECT_GT(wrong_before, 0) << "bead 0 should take bead 4's detection before the correction";
+  EXPECT_EQ(wrong_after, 0);
+  EXPECT_EQ(missing_after, 0);
 }
 
 TEST(BeadTrackerTest, LabelsByHandThatCannotStartAreErrors) {

@@ -20,13 +20,16 @@ std::string ErrorOf(const std::string& text) {
   return "";
 }
 
-TEST(HandLabelsTest, ReadsOneFrameOfLabels) {
-  const HandLabels h =
-      ParseHandLabels("# clicked by hand\nframe,camera,bead,u,v\n12,cam1,b002,100.5,200\n\n12, cam0 ,b000,+3,479.5\n",
-                      "labels.csv", SmallSession());
+TEST(HandLabelsTest, ReadsLabelsOfSeveralFrames) {
+  const HandLabels h = ParseHandLabels(
+      "# clicked by hand\nframe,camera,bead,u,v\n12,cam1,b002,100.5,200\n\n12, cam0 ,b000,+3,479.5\n"
+      "3,cam0,b000,7,8\n12,cam1,b000,9,10\n",
+      "labels.csv", SmallSession());
   EXPECT_EQ(h.source, "labels.csv");
-  EXPECT_EQ(h.frame, 12);
-  ASSERT_EQ(h.labels.size(), 2u);
+  EXPECT_EQ(h.Frames(), (std::vector<int64_t>{3, 12}));
+  ASSERT_EQ(h.labels.size(), 4u);
+  EXPECT_EQ(h.labels[0].frame, 12);
+  EXPECT_EQ(h.labels[2].frame, 3);
   EXPECT_EQ(h.labels[0].camera, 1);
   EXPECT_EQ(h.labels[0].bead, 2);
   EXPECT_EQ(h.labels[0].pixel, Eigen::Vector2d(100.5, 200));
@@ -51,10 +54,8 @@ TEST(HandLabelsTest, BadFilesAreNamedWithTheLine) {
       {header + "1,cam0,b999,3,4\n", "labels.csv:2: bead \"b999\" is not a bead of the session"},
       {header + "1,cam0,b000,nan,4\n", "labels.csv:2: u \"nan\" is not a pixel of camera cam0's 640x480 image"},
       {header + "1,cam0,b000,3,480\n", "labels.csv:2: v \"480\" is not a pixel"},
-      {header + "1,cam0,b000,3,4\n2,cam1,b000,3,4\n", "labels.csv:3: frame 2, but earlier labels are of frame 1"},
-      {header + "1,cam0,b000,3,4\n1,cam0,b000,5,6\n",
-       "labels.csv:3: bead b000 is labelled in camera cam0 already "
-       "(line 2)"},
+      {header + "1,cam0,b000,3,4\n2,cam0,b000,3,4\n1,cam0,b000,5,6\n",
+       "labels.csv:4: bead b000 is labelled in camera cam0 of frame 1 already (line 2)"},
   };
   for (const auto& c : cases) {
     const std::string message = ErrorOf(c.text);
@@ -77,12 +78,12 @@ TEST(HandLabelsTest, ClicksTakeTheNearestDetectionOfTheirBeadsColour) {
   // 2 px away; camera 1 holds a far and a near blue detection.
   std::vector<std::vector<BeadDetection>> found = {{At(100, 100, 1), At(103, 100, 0)},
                                                    {At(310, 300, 0), At(301, 302, 0)}};
-  const std::vector<std::vector<int>> labels = SnapHandLabels(h, session, found, 4.0);
+  const std::vector<std::vector<int>> labels = SnapHandLabels(h, 0, session, found, 4.0);
   EXPECT_EQ(labels, (std::vector<std::vector<int>>{{1, 0, -1}, {-1, -1, 1}}));
   // Nothing of the bead's colour within reach; two labels on one detection.
   found[1] = {At(310, 300, 0)};
   try {
-    SnapHandLabels(h, session, found, 4.0);
+    SnapHandLabels(h, 0, session, found, 4.0);
     ADD_FAILURE() << "no error";
   } catch (const Error& e) {
     EXPECT_STREQ(e.what(),
@@ -91,7 +92,12 @@ TEST(HandLabelsTest, ClicksTakeTheNearestDetectionOfTheirBeadsColour) {
   }
   const HandLabels twice =
       ParseHandLabels("frame,camera,bead,u,v\n0,cam0,b000,101,100\n0,cam0,b002,104,100\n", "labels.csv", session);
-  EXPECT_THROW(SnapHandLabels(twice, session, found, 4.0), Error);
+  EXPECT_THROW(SnapHandLabels(twice, 0, session, found, 4.0), Error);
+  // Only the labels of the frame asked for: frame 1's click would find nothing.
+  const HandLabels two = ParseHandLabels(
+      "frame,camera,bead,u,v\n0,cam0,b000,101,100\n1,cam0,b001,400,400\n", "labels.csv", session);
+  EXPECT_EQ(SnapHandLabels(two, 0, session, found, 4.0), (std::vector<std::vector<int>>{{1, -1, -1}, {-1, -1, -1}}));
+  EXPECT_THROW(SnapHandLabels(two, 1, session, found, 4.0), Error);
 }
 
 }  // namespace

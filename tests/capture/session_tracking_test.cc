@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 
@@ -288,12 +289,107 @@ TEST(SessionTrackingTest, StartsFromAFrameLabelledByHand) {
     EXPECT_EQ(std::string(e.what()).rfind("hand.csv:2: bead " + session.beads[0].id, 0), 0u) << e.what();
     EXPECT_NE(std::string(e.what()).find("detected within 4 px"), std::string::npos) << e.what();
   }
-  options.hand_labels->frame = truth[0].num_frames();
+  for (HandLabel& label : options.hand_labels->labels) label.frame = truth[0].num_frames();
   try {
     TrackSession(session, TrueCalibration(), options);
     ADD_FAILURE() << "no error";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("hand.csv: labels of frame"), std::string::npos) << e.what();
+  }
+}
+
+// The rows of a hand-labels CSV whose bead is (keep) or is not (!keep) one
+// of `beads`, without the header.
+std::string ClickRows(const std::string& csv, const std::vector<std::string>& beads, bool keep) {
+  std::string rows;
+  for (const std::string& line : Split(csv, '\n')) {
+    const std::vector<std::string> fields = Split(line, ',');
+    if (fields.size() != 5 || fields[0] == "frame") continue;
+    if ((std::find(beads.begin(), beads.end(), fields[2]) != beads.end()) == keep) rows += line + "\n";
+  }
+  return rows;
+}
+
+// Two beads of one colour with each other's places in the chart, left out of
+// the clicks on frame 0: the labelling from those clicks swaps them. Clicked
+// again on frame kLater (those two only), they are right in every frame, and
+// labelled as often as from the right chart: before it from the backward
+// pass, which that frame starts, and after it from the corrected forward
+// pass; the same on one thread.
+TEST(SessionTrackingTest, LaterFramesLabelledByHandCorrectTheLabelling) {
+  Session session = LoadSession(Generated());
+  const std::vector<Trajectory> truth = TrueProjections(session);
+  constexpr int64_t kLater = 12;
+  const std::string first = SimulatedHandLabelsCsv(session, truth, 0, 5);
+  const std::string later = SimulatedHandLabelsCsv(session, truth, kLater, 6);
+  // Two beads of one colour clicked in both frames in two cameras or more,
+  // at least 2 cm apart.
+  int a = -1, b = -1;
+  for (int i = 0; i < static_cast<int>(session.beads.size()) && b < 0; ++i) {
+    const std::vector<std::string> one = {session.beads[i].id};
+    const auto clicks = [&](const std::string& csv) { return Split(ClickRows(csv, one, true), '\n').size() - 1; };
+    if (clicks(first) < 2 || clicks(later) < 2) continue;
+    if (a < 0) {
+      a = i;
+    } else if (session.beads[i].colour == session.beads[a].colour &&
+               (Eigen::Map<const Eigen::Vector3d>(session.beads[i].nominal_m->data()) -
+                Eigen::Map<const Eigen::Vector3d>(session.beads[a].nominal_m->data()))
+                       .norm() > 0.02) {
+      b = i;
+    }
+  }
+  ASSERT_GE(b, 0);
+  // The pair's labels from the right chart, for comparison.
+  const SessionTracks right_chart = TrackSession(session, TrueCalibration(), {});
+  std::swap(session.beads[a].nominal_m, session.beads[b].nominal_m);
+  const std::vector<std::string> pair = {session.beads[a].id, session.beads[b].id};
+  const std::string header = "frame,camera,bead,u,v\n";
+  // Wrong labels of the pair in frames [from, to).
+  const auto wrong_of_pair = [&](const SessionTracks& tracks, int64_t from, int64_t to) {
+    int64_t wrong = 0;
+    for (size_t c = 0; c < truth.size(); ++c) {
+      for (int64_t f = from; f < to; ++f) {
+        for (const auto& [bead, other] : {std::pair<int, int>{a, b}, {b, a}}) {
+          if (!tracks.tracks[c].IsValid(f, 3 * bead)) continue;
+          const Eigen::Vector2d p(tracks.tracks[c].value(f, 3 * bead), tracks.tracks[c].value(f, 3 * bead + 1));
+          wrong += (p - Eigen::Vector2d(truth[c].value(f, 3 * other), truth[c].value(f, 3 * other + 1))).norm() < 2;
+        }
+      }
+    }
+    return wrong;
+  };
+  const int64_t frames = truth[0].num_frames();
+  TrackSessionOptions options;
+  options.threads = 2;
+  options.hand_labels = ParseHandLabels(header + ClickRows(first, pair, false), "hand.csv", session);
+  const SessionTracks once = TrackSession(session, TrueCalibration(), options);
+  EXPECT_GT(wrong_of_pair(once, 0, kLater), 0) << "the swapped chart places should swap the pair";
+
+  options.hand_labels =
+      ParseHandLabels(header + ClickRows(first, pair, false) + ClickRows(later, pair, true), "hand.csv", session);
+  const SessionTracks twice = TrackSession(session, TrueCalibration(), options);
+  EXPECT_EQ(wrong_of_pair(twice, 0, frames), 0);
+  // As many of the pair's samples labelled as from the right chart.
+  int64_t labelled = 0, labelled_right_chart = 0;
+  for (const int bead : {a, b}) {
+    for (size_t c = 0; c < truth.size(); ++c) {
+      for (int64_t f = 0; f < frames; ++f) {
+        labelled += twice.tracks[c].IsValid(f, 3 * bead);
+        labelled_right_chart += right_chart.tracks[c].IsValid(f, 3 * bead);
+      }
+    }
+  }
+  EXPECT_GE(labelled, 0.97 * static_cast<double>(labelled_right_chart));
+  const LabelCounts n = CountLabels(session, twice, 0);
+  EXPECT_LE(n.wrong, n.labelled / 1000) << n.wrong << " identity errors in " << n.labelled;
+  TrackSessionOptions one = options;
+  one.threads = 1;
+  const SessionTracks again = TrackSession(session, TrueCalibration(), one);
+  for (size_t c = 0; c < truth.size(); ++c) EXPECT_EQ(again.tracks[c], twice.tracks[c]) << "camera " << c;
+  ASSERT_EQ(again.events.size(), twice.events.size());
+  for (size_t i = 0; i < again.events.size(); ++i) {
+    EXPECT_EQ(again.events[i].frame, twice.events[i].frame);
+    EXPECT_EQ(again.events[i].bead, twice.events[i].bead);
   }
 }
 
