@@ -289,13 +289,21 @@ TEST_F(FittingCli, RunGivesArticulationAndMeshes) {
   EXPECT_EQ(ReadTrajectory(cam1), tracked);
   EXPECT_FALSE(fs::exists(derived / "tracks" / "edits.json"));
   EXPECT_TRUE(fs::exists(derived / "tracks" / "edits.discarded.json"));
-  // track --hand-labels: from the virtual user's clicks, into a folder of its
-  // own; a malformed file is named with its line.
+  // track --hand-labels: from the virtual user's clicks on frame 0, and the
+  // same clicks again on frame 1 (at 100 fps no bead moves 4 px in a frame),
+  // into a folder of its own; a malformed file is named with its line.
   const fs::path hand_out = *dir_ / "derived_hand";
-  const RunResult hand = RunFacework("track --hand-labels " + (*dir_ / "labels" / "hand_labels.csv").string() +
-                                     " --out " + hand_out.string() + session_flag);
+  std::string clicks = ReadFile(*dir_ / "labels" / "hand_labels.csv");
+  for (const std::string& line : Split(std::string(clicks), '\n')) {
+    if (line.rfind("0,", 0) == 0) clicks += "1," + line.substr(2) + "\n";
+  }
+  const fs::path two_frames = *dir_ / "hand_labels_2.csv";
+  WriteFileAtomically(two_frames, clicks);
+  const RunResult hand =
+      RunFacework("track --hand-labels " + two_frames.string() + " --out " + hand_out.string() + session_flag);
   ASSERT_EQ(hand.status, 0) << hand.out;
   EXPECT_NE(hand.out.find("from frame 0 (started from "), std::string::npos) << hand.out;
+  EXPECT_NE(hand.out.find(" hand labels on 2 frames)"), std::string::npos) << hand.out;
   EXPECT_TRUE(fs::exists(hand_out / "tracks" / "cam1.ftraj"));
   const fs::path bad_labels = *dir_ / "bad_labels.csv";
   WriteFileAtomically(bad_labels, "frame,camera,bead,u,v\n0,cam1,nobead,10,10\n");
