@@ -154,6 +154,7 @@ void BeadTracker::CheckGiven(int64_t frame, const std::vector<std::vector<BeadDe
   FACEWORK_CHECK_EQ(given.size(), cameras_.size());
   for (size_t c = 0; c < given.size(); ++c) {
     FACEWORK_CHECK_EQ(static_cast<int>(given[c].size()), num_beads);
+    std::vector<int> bead_of(detections[c].size(), -1);
     for (int b = 0; b < num_beads; ++b) {
       const int d = given[c][b];
       if (d < 0) continue;
@@ -161,6 +162,11 @@ void BeadTracker::CheckGiven(int64_t frame, const std::vector<std::vector<BeadDe
         throw Error(StrCat("labels given for frame ", frame, ": bead ", b, " in camera ", c, " names detection ", d,
                            ", which is out of range or of another colour"));
       }
+      if (bead_of[d] >= 0) {
+        throw Error(StrCat("labels given for frame ", frame, ": beads ", bead_of[d], " and ", b, " in camera ", c,
+                           " name the same detection ", d, "; expected one bead a detection"));
+      }
+      bead_of[d] = b;
     }
   }
 }
@@ -285,12 +291,28 @@ FrameLabels BeadTracker::Track(int64_t frame, const std::vector<std::vector<Bead
       }
     }
     // Detections given by hand go to their beads, outside the assignment.
+    // A bead given another detection than the one nearest its prediction
+    // (a correction), and any other bead of its colour that predicted the
+    // given detection within its gate, start their motion afresh.
     std::vector<char> given_detection(found.size(), 0);
-    for (int b = 0; b < num_beads; ++b) {
-      const int d = given_of(c, b);
+    for (int g = 0; g < num_beads; ++g) {
+      const int d = given_of(c, g);
       if (d < 0) continue;
       given_detection[d] = 1;
-      if (!pixel_of_bead[b] || (found[d].centre_px - *pixel_of_bead[b]).norm() >= gate_of_bead[b]) restart[b] = 1;
+      const auto distance = [&](int bead, size_t k) { return (found[k].centre_px - *pixel_of_bead[bead]).norm(); };
+      if (!pixel_of_bead[g] || distance(g, d) >= gate_of_bead[g]) {
+        restart[g] = 1;
+      } else {
+        for (size_t k = 0; k < found.size(); ++k) {
+          if (found[k].colour == beads_[g].colour && distance(g, k) < distance(g, d)) restart[g] = 1;
+        }
+      }
+      for (int b = 0; b < num_beads; ++b) {
+        if (b != g && given_of(c, b) < 0 && beads_[b].colour == beads_[g].colour && pixel_of_bead[b] &&
+            distance(b, d) < gate_of_bead[b]) {
+          restart[b] = 1;
+        }
+      }
     }
     for (int b = 0; b < num_beads; ++b) {
       if (!pixel_of_bead[b] || given_of(c, b) >= 0) continue;
@@ -357,11 +379,28 @@ FrameLabels BeadTracker::Track(int64_t frame, const std::vector<std::vector<Bead
     }
     if (views.size() >= 2) {
       out.points[b] = TriangulatePoint(cameras_, views, options_.triangulation);
-      const uint32_t rejected = out.points[b] ? out.points[b]->outlier_mask : [&] {
+      uint32_t rejected = out.points[b] ? out.points[b]->outlier_mask : [&] {
         uint32_t all = 0;
         for (const PointObservation& v : views) all |= 1u << v.camera;
         return all;
       }();
+      // The tracker's views outvote a view given by hand: they are the ones
+      // dropped, and the bead is placed from its given views alone (two or
+      // more), or not at all.
+      std::vector<PointObservation> given_views;
+      bool given_rejected = false;
+      for (const PointObservation& v : views) {
+        if (given_of(v.camera, b) < 0) continue;
+        given_views.push_back(v);
+        given_rejected |= (rejected >> v.camera) & 1u;
+      }
+      if (given_rejected) {
+        for (const PointObservation& v : views) {
+          if (given_of(v.camera, b) < 0) rejected |= 1u << v.camera;
+        }
+        out.points[b] = given_views.size() >= 2 ? TriangulatePoint(cameras_, given_views, options_.triangulation)
+                                                : std::nullopt;
+      }
       for (int c = 0; c < num_cameras; ++c) {
         if ((rejected & (1u << c)) == 0 || given_of(c, b) >= 0) continue;
         out.labels[c][b] = -1;

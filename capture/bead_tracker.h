@@ -144,10 +144,15 @@ class BeadTracker {
   // `given` (as TrackFromLabels', labels given by hand for this frame), the
   // given labels win: each given detection goes to its bead, which takes no
   // other in that camera, and neither the swap check nor the triangulation's
-  // view selection removes it. A given bead that triangulates becomes its
-  // own reference from there (its chart place replaced by where it was
-  // labelled), and one given far from its prediction (a correction) starts
-  // its motion afresh.
+  // view selection removes it; where the bead's other views disagree with a
+  // given one, they are dropped and the bead is placed from its given views
+  // (two or more) or not at all. A given bead so placed becomes its own
+  // reference from there (its chart place replaced by where it was
+  // labelled). A bead given another detection than the one nearest its
+  // prediction (a correction), and the other beads of its colour that
+  // predicted the given detection within their gate, start their motion
+  // afresh. Error (facework::Error) when a given label names a detection out
+  // of range, of another colour, or given to another bead too.
   FrameLabels Track(int64_t frame, const std::vector<std::vector<BeadDetection>>& detections,
                     const std::vector<std::vector<int>>* given = nullptr);
   // Starts the labelling at a frame labelled by hand instead of the chart's

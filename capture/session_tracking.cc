@@ -114,13 +114,18 @@ void MergeBackwardPass(const std::vector<Camera>& cameras, const std::vector<Tra
   for (const TrackingEvent& e : *events) {
     if (forwards_wins(e.frame, e.bead)) merged.push_back(e);
   }
+  store(last, forwards[last - first]);
+  if (last == 0) {
+    *events = std::move(merged);
+    return;
+  }
   BeadTracker backwards(cameras, beads, options);
   try {
     backwards.TrackFromLabels(last, kept[last], forwards[last - first].labels);
   } catch (const Error& e) {
-    throw Error(StrCat(source, ": ", e.what()));
+    throw Error(StrCat(source, ": the backward labelling from frame ", last,
+                       " (the last labelled by hand) starts from the labels tracked there, but ", e.what()));
   }
-  store(last, forwards[last - first]);
   for (int64_t f = last - 1; f >= 0; --f) {
     job.ThrowIfCancelled();
     const auto by_hand = given.find(f);
@@ -203,9 +208,12 @@ SessionTracks TrackSession(const Session& session, const Calibration& calibratio
   }
   const int64_t num_frames = CommonFrameCount(session, readers, options.truncate_to_shortest);
   const std::vector<int64_t> hand_frames = options.hand_labels ? options.hand_labels->Frames() : std::vector<int64_t>();
-  if (!hand_frames.empty() && hand_frames.back() >= num_frames) {
-    throw Error(StrCat(options.hand_labels->source, ": labels of frame ", hand_frames.back(), ", but the footage has ",
-                       num_frames, " frames (0 to ", num_frames - 1, ")"));
+  if (options.hand_labels) {
+    for (const HandLabel& label : options.hand_labels->labels) {
+      if (label.frame < num_frames) continue;
+      throw Error(StrCat(options.hand_labels->source, ":", label.line, ": a label of frame ", label.frame,
+                         ", but the footage has ", num_frames, " frames (0 to ", num_frames - 1, ")"));
+    }
   }
 
   // Each camera's colour model from its first frames (a reader of its own,
@@ -320,9 +328,11 @@ SessionTracks TrackSession(const Session& session, const Calibration& calibratio
   } else {
     for (int64_t f = 0; f < num_frames; ++f) {
       job.ThrowIfCancelled();
-      // Labelled frames are detected whole, for the clicks to find their beads.
+      // The frames up to the last labelled by hand are detected whole: for
+      // the clicks to find their beads, and for the backward pass, which
+      // may look for beads where the forward one would not.
       const bool full = !tracker.labelled() || f % options.roi_refresh_frames == 0 ||
-                        std::binary_search(hand_frames.begin(), hand_frames.end(), f);
+                        (!hand_frames.empty() && f <= hand_frames.back());
       const std::vector<std::vector<cv::Rect>> rois = tracker.PredictRois(options.roi_windows);
       std::vector<std::vector<BeadDetection>> found(num_cameras);
       ParallelFor(0, num_cameras, threads, [&](int64_t c) {

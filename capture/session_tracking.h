@@ -53,11 +53,16 @@ struct TrackSessionOptions {
   // the first frame the gluing chart registers to, and goes forwards from
   // it, each later labelled frame correcting it (BeadTracker::Track's
   // `given`); then a second tracker goes backwards from the last labelled
-  // frame to frame 0, corrected the same way, over the detections of those
-  // frames, which are kept in memory until every frame is read (about 30 kB
-  // a frame with 4 cameras; labelled frames and those before the first are
-  // detected in full, not in ROI windows). In each frame a bead takes the
-  // labels of the direction whose nearest click on that bead is nearer.
+  // frame to frame 0, started from the forward labels there and corrected
+  // the same way, over the detections of those frames, which are kept in
+  // memory until every frame is read (about 30 kB a frame with 4 cameras;
+  // in ROI mode the frames up to the last labelled one are detected in
+  // full). In frame f a bead takes the forward labels when f is at or after
+  // the first labelled frame and either no later frame labels the bead or
+  // its last label at or before f is no farther than its next one (ties go
+  // forwards); the backward labels otherwise (always before the first
+  // labelled frame). A detection two beads would then share is a gap in
+  // both.
   std::optional<HandLabels> hand_labels;
   double hand_label_snap_px = 4.0;
   int threads = 0;  // 0: all cores; the result does not depend on it

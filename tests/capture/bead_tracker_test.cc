@@ -235,9 +235,11 @@ TEST(BeadTrackerTest, StartsFromAFrameLabelledByHandWhereTheChartDoesNotFit) {
 
 // Labels given by hand in a later frame correct the tracker: with the
 // permuted chart and two of its beads left out of the first frame's labels,
-// bead 0 takes bead 4's detection (its chart place is bead 4's); labelling
-// only those two in frame 10 puts them right from there on, and they stay
-// right and labelled.
+// bead 0 takes bead 4's detection (its chart place is bead 4's) in every
+// camera; labelling only those two, in two of the four cameras, in frame 10
+// puts them right from there on (the other two cameras' views, which
+// disagree, are dropped there, and the beads start their motion afresh),
+// and they stay right and labelled.
 TEST(BeadTrackerTest, LaterLabelsByHandCorrectTheTracker) {
   const std::vector<Camera> cameras = MakeRig();
   const std::vector<Eigen::Vector3d> rest = RestPositions();
@@ -256,7 +258,7 @@ TEST(BeadTrackerTest, LaterLabelsByHandCorrectTheTracker) {
       }
       labels = tracker.TrackFromLabels(f, found, given);
     } else if (f == kCorrection) {
-      for (size_t c = 0; c < cameras.size(); ++c) given[c][0] = 0, given[c][4] = 4;
+      for (size_t c = 0; c < 2; ++c) given[c][0] = 0, given[c][4] = 4;
       labels = tracker.Track(f, found, &given);
     } else {
       labels = tracker.Track(f, found);
@@ -265,7 +267,7 @@ TEST(BeadTrackerTest, LaterLabelsByHandCorrectTheTracker) {
       for (size_t b = 0; b < specs.size(); ++b) {
         const int d = labels.labels[c][b];
         if (d >= 0 && d != static_cast<int>(b)) ++(f < kCorrection ? wrong_before : wrong_after);
-        if (f >= kCorrection + 2 && d < 0) ++missing_after;
+        if (f > kCorrection && d < 0) ++missing_after;
       }
     }
   }
@@ -290,6 +292,10 @@ TEST(BeadTrackerTest, LabelsByHandThatCannotStartAreErrors) {
   given[1][3] = 2;  // bead 3's label names bead 2's detection, of another colour
   EXPECT_THROW(tracker.TrackFromLabels(0, found, given), Error);
   given[1][3] = -1;
+  given[2][4] = 0;  // beads 0 and 4 (one colour) name the same detection
+  given[2][0] = 0;
+  EXPECT_THROW(tracker.TrackFromLabels(0, found, given), Error);
+  given[2][4] = -1;
   EXPECT_TRUE(tracker.TrackFromLabels(0, found, given).labelled);
 }
 

@@ -294,7 +294,7 @@ TEST(SessionTrackingTest, StartsFromAFrameLabelledByHand) {
     TrackSession(session, TrueCalibration(), options);
     ADD_FAILURE() << "no error";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("hand.csv: labels of frame"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("hand.csv:2: a label of frame"), std::string::npos) << e.what();
   }
 }
 
@@ -311,24 +311,25 @@ std::string ClickRows(const std::string& csv, const std::vector<std::string>& be
 }
 
 // Two beads of one colour with each other's places in the chart, left out of
-// the clicks on frame 0: the labelling from those clicks swaps them. Clicked
-// again on frame kLater (those two only), they are right in every frame, and
-// labelled as often as from the right chart: before it from the backward
-// pass, which that frame starts, and after it from the corrected forward
-// pass; the same on one thread.
+// the clicks on frame kFirst: the labelling from those clicks swaps them.
+// Clicked on frames kLater and kLast as well (those two only), they are right
+// in every frame, and labelled as often as from the right chart: before
+// kFirst and until kLater from the backward pass, after it from the
+// corrected forward pass; the same on one thread and in ROI mode.
 TEST(SessionTrackingTest, LaterFramesLabelledByHandCorrectTheLabelling) {
   Session session = LoadSession(Generated());
   const std::vector<Trajectory> truth = TrueProjections(session);
-  constexpr int64_t kLater = 12;
-  const std::string first = SimulatedHandLabelsCsv(session, truth, 0, 5);
+  constexpr int64_t kFirst = 4, kLater = 12, kLast = 20;
+  const std::string first = SimulatedHandLabelsCsv(session, truth, kFirst, 5);
   const std::string later = SimulatedHandLabelsCsv(session, truth, kLater, 6);
-  // Two beads of one colour clicked in both frames in two cameras or more,
-  // at least 2 cm apart.
+  const std::string last = SimulatedHandLabelsCsv(session, truth, kLast, 7);
+  // Two beads of one colour clicked in all three frames in two cameras or
+  // more, at least 2 cm apart.
   int a = -1, b = -1;
   for (int i = 0; i < static_cast<int>(session.beads.size()) && b < 0; ++i) {
     const std::vector<std::string> one = {session.beads[i].id};
     const auto clicks = [&](const std::string& csv) { return Split(ClickRows(csv, one, true), '\n').size() - 1; };
-    if (clicks(first) < 2 || clicks(later) < 2) continue;
+    if (clicks(first) < 2 || clicks(later) < 2 || clicks(last) < 2) continue;
     if (a < 0) {
       a = i;
     } else if (session.beads[i].colour == session.beads[a].colour &&
@@ -365,9 +366,11 @@ TEST(SessionTrackingTest, LaterFramesLabelledByHandCorrectTheLabelling) {
   const SessionTracks once = TrackSession(session, TrueCalibration(), options);
   EXPECT_GT(wrong_of_pair(once, 0, kLater), 0) << "the swapped chart places should swap the pair";
 
-  options.hand_labels =
-      ParseHandLabels(header + ClickRows(first, pair, false) + ClickRows(later, pair, true), "hand.csv", session);
+  options.hand_labels = ParseHandLabels(
+      header + ClickRows(first, pair, false) + ClickRows(later, pair, true) + ClickRows(last, pair, true), "hand.csv",
+      session);
   const SessionTracks twice = TrackSession(session, TrueCalibration(), options);
+  EXPECT_EQ(twice.first_labelled_frame, 0);
   EXPECT_EQ(wrong_of_pair(twice, 0, frames), 0);
   // As many of the pair's samples labelled as from the right chart.
   int64_t labelled = 0, labelled_right_chart = 0;
@@ -388,9 +391,17 @@ TEST(SessionTrackingTest, LaterFramesLabelledByHandCorrectTheLabelling) {
   for (size_t c = 0; c < truth.size(); ++c) EXPECT_EQ(again.tracks[c], twice.tracks[c]) << "camera " << c;
   ASSERT_EQ(again.events.size(), twice.events.size());
   for (size_t i = 0; i < again.events.size(); ++i) {
+    EXPECT_EQ(again.events[i].kind, twice.events[i].kind);
     EXPECT_EQ(again.events[i].frame, twice.events[i].frame);
+    EXPECT_EQ(again.events[i].camera, twice.events[i].camera);
     EXPECT_EQ(again.events[i].bead, twice.events[i].bead);
   }
+  TrackSessionOptions roi = options;
+  roi.roi = true;
+  const SessionTracks in_windows = TrackSession(session, TrueCalibration(), roi);
+  EXPECT_EQ(wrong_of_pair(in_windows, 0, frames), 0);
+  const LabelCounts r = CountLabels(session, in_windows, 0);
+  EXPECT_LE(r.wrong, r.labelled / 1000) << r.wrong << " identity errors in " << r.labelled << " (ROI)";
 }
 
 TEST(SessionTrackingTest, BadInputIsNamed) {
