@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <array>
+#include <cerrno>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <functional>
 #include <map>
 #include <memory>
@@ -69,6 +72,82 @@ int64_t CommonFrameCount(const Session& session, const std::vector<std::unique_p
   return shortest;
 }
 
+// Every camera's detections of frames 0, 1, 2, ... kept for the backward
+// pass of labelling from hand labels, in an anonymous temporary file (about
+// 30 kB a frame with 4 cameras: a long session labelled near its end would
+// otherwise hold them all in memory). Read back exactly as written.
+class KeptDetections {
+ public:
+  KeptDetections() = default;
+  KeptDetections(const KeptDetections&) = delete;
+  KeptDetections& operator=(const KeptDetections&) = delete;
+  ~KeptDetections() {
+    if (file_ != nullptr) std::fclose(file_);
+  }
+
+  void Add(const std::vector<std::vector<BeadDetection>>& frame) {
+    if (file_ == nullptr && (file_ = std::tmpfile()) == nullptr) {
+      throw Error(StrCat("tracking: cannot create a temporary file for the detections the backward labelling reads (",
+                         std::strerror(errno), "); expected a writable temporary folder (TMPDIR)"));
+    }
+    offsets_.push_back(end_);
+    for (const std::vector<BeadDetection>& camera : frame) {
+      const uint32_t count = static_cast<uint32_t>(camera.size());
+      Write(&count, sizeof(count));
+      records_.resize(count);
+      for (uint32_t i = 0; i < count; ++i) {
+        const BeadDetection& d = camera[i];
+        records_[i] = {d.centre_px.x(), d.centre_px.y(), d.area_px, d.roundness, d.confidence, d.colour};
+      }
+      if (count > 0) Write(records_.data(), count * sizeof(Record));
+    }
+    num_cameras_ = static_cast<int>(frame.size());
+  }
+  int64_t size() const { return static_cast<int64_t>(offsets_.size()); }
+  std::vector<std::vector<BeadDetection>> Read(int64_t frame) const {
+    FACEWORK_CHECK(frame >= 0 && frame < size());
+    if (std::fseek(file_, static_cast<long>(offsets_[frame]), SEEK_SET) != 0) Fail();
+    std::vector<std::vector<BeadDetection>> out(num_cameras_);
+    for (std::vector<BeadDetection>& camera : out) {
+      uint32_t count = 0;
+      if (std::fread(&count, sizeof(count), 1, file_) != 1) Fail();
+      records_.resize(count);
+      if (count > 0 && std::fread(records_.data(), sizeof(Record), count, file_) != count) Fail();
+      camera.resize(count);
+      for (uint32_t i = 0; i < count; ++i) {
+        const Record& r = records_[i];
+        camera[i].centre_px = Eigen::Vector2d(r.u, r.v);
+        camera[i].area_px = r.area, camera[i].roundness = r.roundness, camera[i].confidence = r.confidence;
+        camera[i].colour = r.colour;
+      }
+    }
+    return out;
+  }
+
+ private:
+  struct Record {  // a BeadDetection's fields, exactly
+    double u, v, area, roundness, confidence;
+    int32_t colour;
+  };
+  static_assert(sizeof(BeadDetection) == 2 * sizeof(double) + 8 + 3 * sizeof(double),
+                "a field added to BeadDetection must be added to Record too");
+  void Write(const void* data, size_t bytes) {
+    if (std::fseek(file_, static_cast<long>(end_), SEEK_SET) != 0 || std::fwrite(data, 1, bytes, file_) != bytes) {
+      Fail();
+    }
+    end_ += bytes;
+  }
+  [[noreturn]] static void Fail() {
+    throw Error(StrCat("tracking: the temporary file of detections for the backward labelling failed (",
+                       std::strerror(errno), "); expected room in the temporary folder (TMPDIR)"));
+  }
+  std::FILE* file_ = nullptr;
+  mutable std::vector<Record> records_;  // scratch
+  uint64_t end_ = 0;
+  std::vector<uint64_t> offsets_;
+  int num_cameras_ = 0;
+};
+
 // The backward pass that labelling from frames labelled by hand adds to the
 // forward one, and how the two are merged. The labelled frames are F0 < ...
 // < Fn (`frames`); the forward pass started at F0 and was corrected at each
@@ -80,17 +159,18 @@ int64_t CommonFrameCount(const Session& session, const std::vector<std::unique_p
 // labels it (or where no frame labels it at all), the backward one
 // otherwise, and always before F0. A detection two beads would then share
 // is a gap in both. `forwards[f - F0]` are the forward labels of frames
-// F0..Fn and `kept[f]` the detections of frames 0..Fn; the forward pass's
+// F0..Fn and `kept` holds the detections of frames 0..Fn; the forward pass's
 // events in `events` are swapped for the backward pass's where those labels
 // are used. `store` receives every frame 0..Fn once.
 void MergeBackwardPass(const std::vector<Camera>& cameras, const std::vector<TrackedBeadSpec>& beads,
                        const BeadTrackerOptions& options, const std::string& source,
                        const std::vector<int64_t>& frames,
-                       const std::vector<std::vector<std::vector<BeadDetection>>>& kept,
+                       const KeptDetections& kept,
                        const std::vector<FrameLabels>& forwards,
                        const std::map<int64_t, std::vector<std::vector<int>>>& given, JobControl& job,
                        std::vector<TrackingEvent>* events,
-                       const std::function<void(int64_t, const FrameLabels&)>& store) {
+                       const std::function<void(int64_t, const std::vector<std::vector<BeadDetection>>&,
+                                                const FrameLabels&)>& store) {
   const int num_cameras = static_cast<int>(cameras.size());
   const int num_beads = static_cast<int>(beads.size());
   const int64_t first = frames.front(), last = frames.back();
@@ -114,14 +194,14 @@ void MergeBackwardPass(const std::vector<Camera>& cameras, const std::vector<Tra
   for (const TrackingEvent& e : *events) {
     if (forwards_wins(e.frame, e.bead)) merged.push_back(e);
   }
-  store(last, forwards[last - first]);
+  store(last, kept.Read(last), forwards[last - first]);
   if (last == 0) {
     *events = std::move(merged);
     return;
   }
   BeadTracker backwards(cameras, beads, options);
   try {
-    backwards.TrackFromLabels(last, kept[last], forwards[last - first].labels);
+    backwards.TrackFromLabels(last, kept.Read(last), forwards[last - first].labels);
   } catch (const Error& e) {
     throw Error(StrCat(source, ": the backward labelling from frame ", last,
                        " (the last labelled by hand) starts from the labels tracked there, but ", e.what()));
@@ -129,7 +209,8 @@ void MergeBackwardPass(const std::vector<Camera>& cameras, const std::vector<Tra
   for (int64_t f = last - 1; f >= 0; --f) {
     job.ThrowIfCancelled();
     const auto by_hand = given.find(f);
-    FrameLabels labels = backwards.Track(f, kept[f], by_hand != given.end() ? &by_hand->second : nullptr);
+    const std::vector<std::vector<BeadDetection>> found = kept.Read(f);
+    FrameLabels labels = backwards.Track(f, found, by_hand != given.end() ? &by_hand->second : nullptr);
     if (f >= first) {
       const FrameLabels& forward = forwards[f - first];
       for (int c = 0; c < num_cameras; ++c) {
@@ -137,7 +218,7 @@ void MergeBackwardPass(const std::vector<Camera>& cameras, const std::vector<Tra
         for (int b = 0; b < num_beads; ++b) {
           if (forwards_wins(f, b)) camera[b] = forward.labels[c][b];
         }
-        std::vector<int> claims(kept[f][c].size(), 0);
+        std::vector<int> claims(found[c].size(), 0);
         for (const int d : camera) {
           if (d >= 0) ++claims[d];
         }
@@ -147,7 +228,7 @@ void MergeBackwardPass(const std::vector<Camera>& cameras, const std::vector<Tra
       }
       labels.labelled = true;
     }
-    store(f, labels);
+    store(f, found, labels);
   }
   for (const TrackingEvent& e : backwards.events()) {
     if (e.frame < last && !forwards_wins(e.frame, e.bead)) merged.push_back(e);
@@ -269,8 +350,8 @@ SessionTracks TrackSession(const Session& session, const Calibration& calibratio
   // from the last labelled frame to frame 0 by a second tracker over the
   // detections kept until then (MergeBackwardPass).
   const HandLabels* hand = options.hand_labels ? &*options.hand_labels : nullptr;
-  std::vector<std::vector<std::vector<BeadDetection>>> kept;  // frames [0, last labelled frame]
-  std::vector<FrameLabels> forwards_kept;                      // the forward labels of frames [first, last labelled]
+  KeptDetections kept;                      // frames [0, last labelled frame]
+  std::vector<FrameLabels> forwards_kept;  // the forward labels of frames [first, last labelled], without points
   std::map<int64_t, std::vector<std::vector<int>>> given;      // labelled frame -> its labels, as detection indices
   const auto snap = [&](int64_t f,
                         const std::vector<std::vector<BeadDetection>>& found) -> const std::vector<std::vector<int>>& {
@@ -290,14 +371,15 @@ SessionTracks TrackSession(const Session& session, const Calibration& calibratio
     if (!hand) {
       store(f, found, tracker.Track(f, found));
     } else if (f < hand_frames.front()) {
-      kept.push_back(found);
+      kept.Add(found);
     } else {
       const bool labelled_here = std::binary_search(hand_frames.begin(), hand_frames.end(), f);
       const std::vector<std::vector<int>>* here = labelled_here ? &snap(f, found) : nullptr;
       FrameLabels labels = f == hand_frames.front() ? start_from_hand(&tracker, f, found, *here)
                                                     : tracker.Track(f, found, here);
       if (f <= hand_frames.back()) {
-        kept.push_back(found);
+        kept.Add(found);
+        labels.points.clear();  // only the labels are merged
         forwards_kept.push_back(std::move(labels));
       } else {
         store(f, found, labels);
@@ -346,7 +428,7 @@ SessionTracks TrackSession(const Session& session, const Calibration& calibratio
   if (hand) {
     job.ThrowIfCancelled();
     MergeBackwardPass(cameras, beads, options.tracker, hand->source, hand_frames, kept, forwards_kept, given, job,
-                      &out.events, [&](int64_t f, const FrameLabels& labels) { store(f, kept[f], labels); });
+                      &out.events, store);
   }
   // The phase bias shows only over many frames, so it is removed once they
   // are all tracked (labelling does not need a tenth of a pixel).
