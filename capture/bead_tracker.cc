@@ -212,7 +212,8 @@ FrameLabels BeadTracker::Track(int64_t frame, const std::vector<std::vector<Bead
   FACEWORK_CHECK_EQ(static_cast<int>(detections.size()), num_cameras);
   if (given) CheckGiven(frame, detections, *given);
   const auto given_of = [&](int c, int b) { return given ? (*given)[c][b] : -1; };
-  // Beads given far from their prediction: their motion starts afresh.
+  // Beads whose motion starts afresh after this frame (see the given
+  // detections below).
   std::vector<char> restart(num_beads, 0);
   FrameLabels out;
   out.labels.assign(num_cameras, std::vector<int>(num_beads, -1));
@@ -384,9 +385,9 @@ FrameLabels BeadTracker::Track(int64_t frame, const std::vector<std::vector<Bead
         for (const PointObservation& v : views) all |= 1u << v.camera;
         return all;
       }();
-      // The tracker's views outvote a view given by hand: they are the ones
-      // dropped, and the bead is placed from its given views alone (two or
-      // more), or not at all.
+      // When the tracker's views outvote a view given by hand, they are the
+      // ones dropped, and the bead is placed from its given views alone (two
+      // or more), or not at all.
       std::vector<PointObservation> given_views;
       bool given_rejected = false;
       for (const PointObservation& v : views) {

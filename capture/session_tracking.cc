@@ -164,8 +164,7 @@ class KeptDetections {
 // are used. `store` receives every frame 0..Fn once.
 void MergeBackwardPass(const std::vector<Camera>& cameras, const std::vector<TrackedBeadSpec>& beads,
                        const BeadTrackerOptions& options, const std::string& source,
-                       const std::vector<int64_t>& frames,
-                       const KeptDetections& kept,
+                       const std::vector<int64_t>& frames, const KeptDetections& kept,
                        const std::vector<FrameLabels>& forwards,
                        const std::map<int64_t, std::vector<std::vector<int>>>& given, JobControl& job,
                        std::vector<TrackingEvent>* events,
@@ -350,9 +349,9 @@ SessionTracks TrackSession(const Session& session, const Calibration& calibratio
   // from the last labelled frame to frame 0 by a second tracker over the
   // detections kept until then (MergeBackwardPass).
   const HandLabels* hand = options.hand_labels ? &*options.hand_labels : nullptr;
-  KeptDetections kept;                      // frames [0, last labelled frame]
-  std::vector<FrameLabels> forwards_kept;  // the forward labels of frames [first, last labelled], without points
-  std::map<int64_t, std::vector<std::vector<int>>> given;      // labelled frame -> its labels, as detection indices
+  KeptDetections kept;                                     // frames [0, last labelled]
+  std::vector<FrameLabels> forwards_kept;                  // forward labels of [first, last labelled], no points
+  std::map<int64_t, std::vector<std::vector<int>>> given;  // labelled frame -> its labels, as detection indices
   const auto snap = [&](int64_t f,
                         const std::vector<std::vector<BeadDetection>>& found) -> const std::vector<std::vector<int>>& {
     return given.emplace(f, SnapHandLabels(*hand, f, session, found, options.hand_label_snap_px)).first->second;
