@@ -14,6 +14,7 @@
 #include "core/strings.h"
 #include "core/trajectory_io.h"
 #include "samples/session_generator.h"
+#include "tests/temp_path.h"
 
 namespace facework {
 namespace {
@@ -21,7 +22,7 @@ namespace fs = std::filesystem;
 
 const fs::path& Generated() {
   static const fs::path dir = [] {
-    const fs::path d = fs::temp_directory_path() / ("facework_tracking_" + std::to_string(::getpid()));
+    const fs::path d = TempPath("tracking");
     fs::remove_all(d);
     SessionSynthOptions o;
     o.num_utterances = 1;

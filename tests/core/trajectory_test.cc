@@ -13,6 +13,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/trajectory_io.h"
+#include "tests/temp_path.h"
 
 namespace facework {
 namespace {
@@ -29,7 +30,7 @@ Trajectory Sample() {
 }
 
 fs::path TempDir() {
-  const fs::path dir = fs::temp_directory_path() / ("facework_traj_" + std::to_string(::getpid()));
+  const fs::path dir = TempPath("traj");
   fs::create_directories(dir);
   return dir;
 }

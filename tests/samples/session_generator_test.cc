@@ -21,6 +21,7 @@
 #include "core/json_reader.h"
 #include "core/trajectory_io.h"
 #include "segmentation/textgrid_io.h"
+#include "tests/temp_path.h"
 
 namespace facework {
 namespace {
@@ -42,7 +43,7 @@ SessionSynthOptions SmallSession(int threads) {
 }
 
 fs::path TempDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("facework_synth_" + std::to_string(::getpid()) + "_" + name);
+  const fs::path dir = TempPath("synth_" + name);
   fs::remove_all(dir);
   return dir;
 }

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "core/error.h"
+#include "tests/temp_path.h"
 
 namespace facework {
 
@@ -29,13 +30,12 @@ std::string ErrorMessage(F&& f) {
 }
 
 // A fresh, empty folder for the current test:
-// <temp>/facework_<tag>_<suite>_<test>_<pid>, removed first if a previous run
-// left it. The process id keeps concurrent runs of one test apart.
+// <temp>/facework_<tag>_<suite>_<test>_<pid> (TempPath: removed when the test
+// process exits), emptied first if it exists.
 inline std::filesystem::path TestDir(const std::string& tag) {
   namespace fs = std::filesystem;
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const fs::path dir = fs::temp_directory_path() / (std::string("facework_") + tag + "_" + info->test_suite_name() +
-                                                    "_" + info->name() + "_" + std::to_string(::getpid()));
+  const fs::path dir = TempPath(tag + "_" + info->test_suite_name() + "_" + info->name());
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
