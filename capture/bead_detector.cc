@@ -63,6 +63,26 @@ inline Lanes Sqrt(Lanes v) {
 #endif
 }
 
+// Whether pixels x, x + 2 and x + 4 of a BGR row (at `p`, pixel x) all have
+// a chroma (max - min of B, G, R) below `threshold` (1..255): the scan's
+// background test for three of its tested pixels at once. Reads 16 bytes,
+// so the caller makes sure pixel x + 5 exists.
+inline bool ThreeBelowChroma(const uint8_t* p, int threshold) {
+#if defined(__SSE2__)
+  const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p));
+  const __m128i g = _mm_srli_si128(v, 1), r = _mm_srli_si128(v, 2);
+  const __m128i chroma = _mm_subs_epu8(_mm_max_epu8(v, _mm_max_epu8(g, r)), _mm_min_epu8(v, _mm_min_epu8(g, r)));
+  const __m128i at_least = _mm_cmpeq_epi8(_mm_max_epu8(chroma, _mm_set1_epi8(static_cast<char>(threshold))), chroma);
+  return (_mm_movemask_epi8(at_least) & ((1 << 0) | (1 << 6) | (1 << 12))) == 0;
+#else
+  for (int k = 0; k < 3; ++k) {
+    const uint8_t* q = p + 6 * k;
+    if (std::max({q[0], q[1], q[2]}) - std::min({q[0], q[1], q[2]}) >= threshold) return false;
+  }
+  return true;
+#endif
+}
+
 // Bits a..b (0 <= a <= b <= 63) of a row mask.
 inline uint64_t RowBits(int a, int b) { return (~uint64_t{0} >> (63 - (b - a))) << a; }
 
@@ -489,6 +509,7 @@ inline float BeadDetector::PixelWeight(int mx, int chroma) const {
 void BeadDetector::DetectInSpans(const cv::Mat& bgr, const cv::Range* spans, const int* row_spans,
                                  std::vector<BeadDetection>* out) const {
   const int threshold = options_.min_chroma;
+  const bool simd_threshold = threshold >= 1 && threshold <= 255;
   std::vector<Run>& runs = ThreadScratch().runs;
   runs.clear();
   size_t previous_begin = 0, previous_end = 0;
@@ -522,7 +543,15 @@ void BeadDetector::DetectInSpans(const cv::Mat& bgr, const cv::Range* spans, con
       while (x < x_end) {
         // The full-frame work: skip pixels of low chroma, testing every other
         // one (a bead is several pixels wide) and stepping back one pixel when
-        // a run may have started just before.
+        // a run may have started just before. Three tested pixels at a time
+        // while they are all below the threshold, then one at a time.
+        if (simd_threshold) {
+          while (x + 4 < x_end && x + 5 < bgr.cols && ThreeBelowChroma(row + 3 * x, threshold)) {
+            consumed = x + 4;
+            x += 6;
+          }
+          if (x >= x_end) break;
+        }
         const uint8_t* p = row + 3 * x;
         int mx = std::max({p[0], p[1], p[2]});
         int chroma = mx - std::min({p[0], p[1], p[2]});

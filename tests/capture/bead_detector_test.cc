@@ -248,6 +248,29 @@ BeadDetector BlueDetector(BeadDetectorOptions options = BeadDetectorOptions()) {
   return BeadDetector(BeadColourModel::FromPalette(DefaultPalette()), options);
 }
 
+// The scan tests every other column, several at a time while they are
+// background: a bead moved by an even number of pixels along a row must be
+// found exactly as before, moved, whichever of those groups its pixels fall
+// in (and another bead earlier in the row shifts the groups too).
+TEST(BeadDetector, SameBeadWhereverItFallsInTheScan) {
+  const BeadDetector detector = BlueDetector();
+  std::vector<BeadDetection> first;
+  for (int shift = 0; shift <= 10; shift += 2) {
+    for (const bool other : {false, true}) {
+      std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> strokes = {
+          {Eigen::Vector2d(40.3 + shift, 30.6), Eigen::Vector2d(40.3 + shift, 30.6)}};
+      if (other) strokes.push_back({Eigen::Vector2d(9.7, 30.2), Eigen::Vector2d(9.7, 30.2)});
+      const std::vector<BeadDetection> found = detector.Detect(DrawDiscs(strokes, 3.2, kBlue));
+      ASSERT_EQ(found.size(), other ? 2u : 1u) << "shift " << shift;
+      const BeadDetection& d = found.back().centre_px.x() > 25 ? found.back() : found.front();
+      if (first.empty()) first.push_back(d);
+      EXPECT_NEAR(d.centre_px.x() - shift, first[0].centre_px.x(), 1e-9) << "shift " << shift << " other " << other;
+      EXPECT_NEAR(d.centre_px.y(), first[0].centre_px.y(), 1e-9) << "shift " << shift << " other " << other;
+      EXPECT_EQ(d.area_px, first[0].area_px) << "shift " << shift << " other " << other;
+    }
+  }
+}
+
 TEST(BeadDetector, ClassifiesPixelsByTheirExactHueBin) {
   const BeadDetector detector = MakeDetector(Render(0.0, 0.3, 5));
   const BeadColourModel& model = detector.model();
