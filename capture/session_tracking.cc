@@ -1,5 +1,8 @@
 #include "capture/session_tracking.h"
 
+#include <stdlib.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <array>
 #include <cerrno>
@@ -11,6 +14,7 @@
 #include <memory>
 #include <optional>
 #include <sstream>
+#include <system_error>
 
 #include <nlohmann/json.hpp>
 
@@ -73,7 +77,7 @@ int64_t CommonFrameCount(const Session& session, const std::vector<std::unique_p
 }
 
 // Every camera's detections of frames 0, 1, 2, ... kept for the backward
-// pass of labelling from hand labels, in an anonymous temporary file (about
+// pass of labelling from hand labels, in an unlinked temporary file (about
 // 30 kB a frame with 4 cameras: a long session labelled near its end would
 // otherwise hold them all in memory). Read back exactly as written.
 class KeptDetections {
@@ -86,10 +90,7 @@ class KeptDetections {
   }
 
   void Add(const std::vector<std::vector<BeadDetection>>& frame) {
-    if (file_ == nullptr && (file_ = std::tmpfile()) == nullptr) {
-      throw Error(StrCat("tracking: cannot create a temporary file for the detections the backward labelling reads (",
-                         std::strerror(errno), "); expected a writable temporary folder (TMPDIR)"));
-    }
+    if (file_ == nullptr) Open();
     offsets_.push_back(end_);
     for (const std::vector<BeadDetection>& camera : frame) {
       const uint32_t count = static_cast<uint32_t>(camera.size());
@@ -136,6 +137,24 @@ class KeptDetections {
       Fail();
     }
     end_ += bytes;
+  }
+  // A file in the temporary folder (TMPDIR, else /tmp), unlinked at once:
+  // it goes when it is closed, also when tracking fails or is cancelled.
+  void Open() {
+    std::error_code error;
+    const fs::path folder = fs::temp_directory_path(error);
+    if (error) {
+      throw Error(StrCat("tracking: no temporary folder for the detections the backward labelling reads (",
+                         error.message(), "); expected TMPDIR, if set, to name a writable folder"));
+    }
+    std::string name = (folder / "facework_detections_XXXXXX").string();
+    const int fd = ::mkstemp(name.data());
+    if (fd < 0 || (::unlink(name.c_str()), (file_ = ::fdopen(fd, "w+b")) == nullptr)) {
+      const std::string reason = std::strerror(errno);
+      if (fd >= 0) ::close(fd);
+      throw Error(StrCat("tracking: cannot create ", name, " for the detections the backward labelling reads (",
+                         reason, "); expected a writable temporary folder (TMPDIR)"));
+    }
   }
   [[noreturn]] static void Fail() {
     throw Error(StrCat("tracking: the temporary file of detections for the backward labelling failed (",

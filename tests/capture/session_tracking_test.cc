@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 
 #include "core/atomic_file.h"
@@ -297,6 +298,19 @@ TEST(SessionTrackingTest, StartsFromAFrameLabelledByHand) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("hand.csv:2: a label of frame"), std::string::npos) << e.what();
   }
+  // No temporary folder for the detections the backward pass reads.
+  const char* tmpdir = std::getenv("TMPDIR");
+  const std::string saved = tmpdir ? tmpdir : "";
+  ::setenv("TMPDIR", "/nonexistent/facework", 1);
+  options.hand_labels = ParseHandLabels(SimulatedHandLabelsCsv(session, truth, kFrame, 5), "hand.csv", session);
+  std::string message;
+  try {
+    TrackSession(session, TrueCalibration(), options);
+  } catch (const Error& e) {
+    message = e.what();
+  }
+  tmpdir ? ::setenv("TMPDIR", saved.c_str(), 1) : ::unsetenv("TMPDIR");
+  EXPECT_NE(message.find("no temporary folder for the detections"), std::string::npos) << message;
 }
 
 // The rows of a hand-labels CSV whose bead is (keep) or is not (!keep) one
