@@ -55,10 +55,10 @@ struct TrackSessionOptions {
   // `given`); then a second tracker goes backwards from the last labelled
   // frame to frame 0, started from the forward labels there and corrected
   // the same way, over the detections of those frames, which are kept in
-  // an anonymous temporary file until every frame is read (about 30 kB a
-  // frame with 4 cameras; their forward labels, about 2 kB a frame, in
-  // memory; in ROI mode the frames up to the last labelled one are detected
-  // in full). In frame f a bead takes the forward labels when f is at or after
+  // an unlinked temporary file in TMPDIR until every frame is read (about
+  // 30 kB a frame with 4 cameras; their forward labels, about 2 kB a frame,
+  // in memory; in ROI mode the frames up to the last labelled one are
+  // detected in full). In frame f a bead takes the forward labels when f is at or after
   // the first labelled frame and either no later frame labels the bead or
   // its last label at or before f is no farther than its next one (ties go
   // forwards); the backward labels otherwise (always before the first
