@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <utility>
 #include <vector>
@@ -118,6 +119,32 @@ void RunTrack(const CommonOptions& options, const TrackFlags& flags) {
              "; ", ambiguous, " likely swaps and ", tracks.events.size() - ambiguous,
              " rejected views reported; sub-pixel phase bias removed for ", corrected, " of ", tables,
              " camera colours (up to ", Fixed(phase_px, 3), " px) -> ", folder.string()));
+  // Where a user would look first: the beads with the most likely swaps.
+  struct Swaps {
+    int64_t count = 0, first = 0, last = 0;
+  };
+  std::map<int, Swaps> by_bead;
+  for (const TrackingEvent& e : tracks.events) {
+    if (e.kind != TrackingEvent::Kind::kAmbiguous) continue;
+    Swaps& s = by_bead[e.bead];
+    s.first = s.count == 0 ? e.frame : std::min(s.first, e.frame);
+    s.last = s.count == 0 ? e.frame : std::max(s.last, e.frame);
+    ++s.count;
+  }
+  std::vector<std::pair<int64_t, int>> order;  // (-count, bead)
+  for (const auto& [bead, s] : by_bead) order.emplace_back(-s.count, bead);
+  std::sort(order.begin(), order.end());
+  std::vector<std::string> worst;
+  for (size_t i = 0; i < std::min<size_t>(3, order.size()); ++i) {
+    const Swaps& s = by_bead[order[i].second];
+    worst.push_back(
+        StrCat(session.beads[order[i].second].id, " (", s.count, " times, frames ", s.first, "-", s.last, ")"));
+  }
+  if (!worst.empty()) {
+    Say(options, StrCat("track: the beads most often reported as likely swaps: ", Join(worst, ", "),
+                        "; see events.csv, and correct with `facework fix-tracks` or clicks on a frame "
+                        "(--hand-labels)"));
+  }
 }
 
 struct FixTracksFlags {

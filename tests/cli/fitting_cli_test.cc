@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -304,6 +305,20 @@ TEST_F(FittingCli, RunGivesArticulationAndMeshes) {
   ASSERT_EQ(hand.status, 0) << hand.out;
   EXPECT_NE(hand.out.find("from frame 0 (started from "), std::string::npos) << hand.out;
   EXPECT_NE(hand.out.find(" hand labels on 2 frames)"), std::string::npos) << hand.out;
+  // The bead with the most likely-swap reports in events.csv is named first
+  // (this session has some).
+  std::map<std::string, int> swaps;
+  for (const std::string& line : Split(ReadFile(hand_out / "tracks" / "events.csv"), '\n')) {
+    const std::vector<std::string> fields = Split(line, ',');
+    if (fields.size() == 5 && fields[0] == "ambiguous") ++swaps[fields[3]];
+  }
+  ASSERT_FALSE(swaps.empty());
+  const auto top =
+      std::max_element(swaps.begin(), swaps.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
+  EXPECT_NE(
+      hand.out.find(StrCat("the beads most often reported as likely swaps: ", top->first, " (", top->second, " times")),
+      std::string::npos)
+      << hand.out;
   EXPECT_TRUE(fs::exists(hand_out / "tracks" / "cam1.ftraj"));
   const fs::path bad_labels = *dir_ / "bad_labels.csv";
   WriteFileAtomically(bad_labels, "frame,camera,bead,u,v\n0,cam1,nobead,10,10\n");
