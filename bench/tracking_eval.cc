@@ -348,11 +348,12 @@ int main(int argc, char** argv) {
       PrintMostOftenWrong(session, id);
       if (!true_calibration && !click_frames.empty()) {
         TrackSessionOptions by_hand = options;
-        std::string csv;
+        std::string csv;  // the first frame's file, then the rows after each later one's header
+        const std::string header = "frame,camera,bead,u,v\n";
         for (const int64_t f : click_frames) {
           const std::string clicks = SimulatedHandLabelsCsv(session, truth, f, 11);
-          const size_t header = clicks.find("frame,camera,bead,u,v\n");
-          csv += csv.empty() ? clicks : clicks.substr(header == std::string::npos ? 0 : header + 22);  // one header
+          const size_t at = clicks.find(header);
+          csv += csv.empty() || at == std::string::npos ? clicks : clicks.substr(at + header.size());
         }
         by_hand.hand_labels = ParseHandLabels(csv, "simulated clicks", session);
         const SessionTracks hand_tracks = TrackSession(session, calibration, by_hand);

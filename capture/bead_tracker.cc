@@ -103,7 +103,6 @@ FrameLabels BeadTracker::TrackFromLabels(int64_t frame, const std::vector<std::v
   const int num_beads = static_cast<int>(beads_.size());
   FACEWORK_CHECK(!labelled_);
   FACEWORK_CHECK_EQ(static_cast<int>(detections.size()), num_cameras);
-  FACEWORK_CHECK_EQ(static_cast<int>(given.size()), num_cameras);
   CheckGiven(frame, detections, given);
   std::vector<std::optional<TriangulatedPoint>> points(num_beads);
   std::vector<Eigen::Vector3d> chart, positions;

@@ -47,10 +47,10 @@ HandLabels ReadHandLabels(const std::filesystem::path& path, const Session& sess
 // The detection each label of frame `frame` points at: labels[c][b] is the
 // index into found[c] (that frame's detections) of the detection of bead b's
 // colour nearest to the clicked pixel, or -1 where the bead was not labelled
-// in that frame. A click need not be
-// sub-pixel, only nearer to its bead than `snap_px`. Error (naming the file,
-// line, bead and camera) when no detection of the bead's colour lies within
-// `snap_px`, or when two labels take the same detection.
+// in that frame. A click need not be sub-pixel, only nearer to its bead than
+// `snap_px`. Error (naming the file, line, bead and camera) when no detection
+// of the bead's colour lies within `snap_px`, or when two labels take the
+// same detection.
 std::vector<std::vector<int>> SnapHandLabels(const HandLabels& hand, int64_t frame, const Session& session,
                                              const std::vector<std::vector<BeadDetection>>& found, double snap_px);
 

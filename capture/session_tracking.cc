@@ -107,6 +107,7 @@ class KeptDetections {
   int64_t size() const { return static_cast<int64_t>(offsets_.size()); }
   std::vector<std::vector<BeadDetection>> Read(int64_t frame) const {
     FACEWORK_CHECK(frame >= 0 && frame < size());
+    read_since_write_ = true;
     if (std::fseek(file_, static_cast<long>(offsets_[frame]), SEEK_SET) != 0) Fail();
     std::vector<std::vector<BeadDetection>> out(num_cameras_);
     for (std::vector<BeadDetection>& camera : out) {
@@ -132,10 +133,12 @@ class KeptDetections {
   };
   static_assert(sizeof(BeadDetection) == 2 * sizeof(double) + 8 + 3 * sizeof(double),
                 "a field added to BeadDetection must be added to Record too");
+  // Appends. A stream that was read must seek before it writes again; one
+  // that only wrote must not, since a seek flushes its buffer.
   void Write(const void* data, size_t bytes) {
-    if (std::fseek(file_, static_cast<long>(end_), SEEK_SET) != 0 || std::fwrite(data, 1, bytes, file_) != bytes) {
-      Fail();
-    }
+    if (read_since_write_ && std::fseek(file_, static_cast<long>(end_), SEEK_SET) != 0) Fail();
+    read_since_write_ = false;
+    if (std::fwrite(data, 1, bytes, file_) != bytes) Fail();
     end_ += bytes;
   }
   // A file in the temporary folder (TMPDIR, else /tmp), unlinked at once:
@@ -162,6 +165,7 @@ class KeptDetections {
   }
   std::FILE* file_ = nullptr;
   mutable std::vector<Record> records_;  // scratch
+  mutable bool read_since_write_ = false;
   uint64_t end_ = 0;
   std::vector<uint64_t> offsets_;
   int num_cameras_ = 0;
@@ -212,14 +216,15 @@ void MergeBackwardPass(const std::vector<Camera>& cameras, const std::vector<Tra
   for (const TrackingEvent& e : *events) {
     if (forwards_wins(e.frame, e.bead)) merged.push_back(e);
   }
-  store(last, kept.Read(last), forwards[last - first]);
+  const std::vector<std::vector<BeadDetection>> at_last = kept.Read(last);
+  store(last, at_last, forwards[last - first]);
   if (last == 0) {
     *events = std::move(merged);
     return;
   }
   BeadTracker backwards(cameras, beads, options);
   try {
-    backwards.TrackFromLabels(last, kept.Read(last), forwards[last - first].labels);
+    backwards.TrackFromLabels(last, at_last, forwards[last - first].labels);
   } catch (const Error& e) {
     throw Error(StrCat(source, ": the backward labelling from frame ", last,
                        " (the last labelled by hand) starts from the labels tracked there, but ", e.what()));
@@ -231,10 +236,12 @@ void MergeBackwardPass(const std::vector<Camera>& cameras, const std::vector<Tra
     FrameLabels labels = backwards.Track(f, found, by_hand != given.end() ? &by_hand->second : nullptr);
     if (f >= first) {
       const FrameLabels& forward = forwards[f - first];
+      std::vector<char> forwards_here(num_beads);
+      for (int b = 0; b < num_beads; ++b) forwards_here[b] = forwards_wins(f, b);
       for (int c = 0; c < num_cameras; ++c) {
         std::vector<int>& camera = labels.labels[c];
         for (int b = 0; b < num_beads; ++b) {
-          if (forwards_wins(f, b)) camera[b] = forward.labels[c][b];
+          if (forwards_here[b]) camera[b] = forward.labels[c][b];
         }
         std::vector<int> claims(found[c].size(), 0);
         for (const int d : camera) {

@@ -109,12 +109,12 @@ void RunTrack(const CommonOptions& options, const TrackFlags& flags) {
       ++tables;
     }
   }
+  const size_t hand_frames = track.hand_labels ? track.hand_labels->Frames().size() : 0;
   Say(options,
       StrCat("track: ", tracks.labelled_observations, " of ", tracks.detections, " detections labelled, from frame ",
              tracks.first_labelled_frame,
              track.hand_labels ? StrCat(" (started from ", track.hand_labels->labels.size(), " hand labels on ",
-                                        track.hand_labels->Frames().size(),
-                                        track.hand_labels->Frames().size() == 1 ? " frame)" : " frames)")
+                                        hand_frames, hand_frames == 1 ? " frame)" : " frames)")
                                : std::string(" (the gluing chart registered)"),
              "; ", ambiguous, " likely swaps and ", tracks.events.size() - ambiguous,
              " rejected views reported; sub-pixel phase bias removed for ", corrected, " of ", tables,
