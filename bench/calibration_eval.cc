@@ -11,8 +11,9 @@
 //   bench_calibration_eval [--session DIR] [--stereo-dir DIR] [--bad-view-ratio R (0: off)]
 //                          [--worst-views N (list the N views of largest corner bias)]
 //                          [--unweighted (corners not weighted by the detector's covariance)]
+//                          [--one-pass (no second detection through the first pass's lenses)]
 //                          [--outlier-px PX] [--huber-px PX] [--max-obliquity DEG] (RigCalibrationOptions)
-//                          [--oracle-noise PX (noise per axis added to the true corners, default 0.04)]
+//                          [--oracle-noise PX (noise per axis added to the true corners, default 0.01)]
 #include <Eigen/SVD>
 #include <cmath>
 #include <cstdio>
@@ -41,6 +42,7 @@ namespace {
 
 struct Errors {
   double focal_pct = 0, principal_px = 0, rotation_deg = 0, centre_mm = 0;
+  double scale_ppm = 0;  // signed: the mean relative error of the baselines between camera centres
 };
 
 Errors Worst(const Calibration& est, const Calibration& gt, bool print, const char* label) {
@@ -68,6 +70,17 @@ Errors Worst(const Calibration& est, const Calibration& gt, bool print, const ch
     worst.rotation_deg = std::max(worst.rotation_deg, rotation);
     worst.centre_mm = std::max(worst.centre_mm, centre);
   }
+  int pairs = 0;
+  for (size_t a = 0; a < est.cameras.size(); ++a) {
+    for (size_t b = a + 1; b < est.cameras.size(); ++b) {
+      const Camera& ea = est.cameras[a].camera;
+      const Camera& eb = est.cameras[b].camera;
+      const double truth = (gt.Find(ea.id)->camera.Centre() - gt.Find(eb.id)->camera.Centre()).norm();
+      worst.scale_ppm += 1e6 * ((ea.Centre() - eb.Centre()).norm() / truth - 1);
+      ++pairs;
+    }
+  }
+  if (pairs > 0) worst.scale_ppm /= pairs;
   return worst;
 }
 
@@ -140,6 +153,7 @@ void PrintCornerAccuracy(const std::vector<CameraViews>& detected, const std::ve
     std::string line;
   };
   std::vector<double> errors, biases, normalised, predicted;
+  double scale_num = 0.0, scale_den = 0.0;
   std::vector<ViewError> views;
   for (size_t c = 0; c < detected.size(); ++c) {
     for (size_t v = 0; v < detected[c].observations.size(); ++v) {
@@ -172,6 +186,12 @@ void PrintCornerAccuracy(const std::vector<CameraViews>& detected, const std::ve
         }
       }
       biases.push_back(mean.norm());
+      Eigen::Vector2d centre_px = Eigen::Vector2d::Zero();
+      for (size_t k = 0; k < t.size(); ++k) centre_px += t.corners_px[k] / static_cast<double>(t.size());
+      for (size_t k = 0; k < d.size(); ++k) {
+        scale_num += (d.corners_px[k] - t.corners_px[k]).dot(t.corners_px[k] - centre_px);
+        scale_den += (t.corners_px[k] - centre_px).squaredNorm();
+      }
       // The board's obliquity: the angle between its normal and the ray
       // from the camera to its centre.
       const Rigid3d world_from_board = TrueWorldFromBoard(poses, d.view_index);
@@ -196,6 +216,9 @@ void PrintCornerAccuracy(const std::vector<CameraViews>& detected, const std::ve
       "p95 %.3f px, worst %.3f px (%s)\n",
       Quantile(errors, 0.5), Quantile(errors, 0.95), Quantile(biases, 0.5), Quantile(biases, 0.95),
       views.empty() ? 0.0 : views[0].bias_px, views.empty() ? "" : views[0].line.c_str() + 4);
+  // A detector that shrinks or grows every board in the image biases the
+  // rig's scale: the errors' scale about each view's centre, pooled.
+  std::printf("  corner error's scale about each view's centre: %+.0f ppm\n", 1e6 * scale_num / std::max(1e-12, scale_den));
   if (!normalised.empty()) {
     // For a Gaussian error of the estimated covariance, the Mahalanobis
     // norm has median 1.18.
@@ -209,8 +232,14 @@ void Synthetic(const fs::path& session_dir, const RigCalibrationOptions& options
                double oracle_noise_px) {
   const Session session = LoadSession(session_dir);
   const Calibration gt = ReadCalibration(session_dir / "ground_truth" / "calibration.json");
-  const std::vector<CameraViews> detected = DetectSessionBoards(session, 0, NullJob());
-  const RigCalibrationResult result = CalibrateRig(session.calibration.board, detected, options, NullJob());
+  // As CalibrateSession: a first calibration, then (options.lens_pass) the
+  // boards detected again through its lenses and calibrated again.
+  const std::vector<CameraViews> first_detected = DetectSessionBoards(session, 0, NullJob());
+  const RigCalibrationResult first = CalibrateRig(session.calibration.board, first_detected, options, NullJob());
+  const std::vector<CameraViews> detected =
+      options.lens_pass ? DetectSessionBoards(session, 0, NullJob(), &first.calibration) : first_detected;
+  const RigCalibrationResult result =
+      options.lens_pass ? CalibrateRig(session.calibration.board, detected, options, NullJob()) : first;
   const RigCalibrationResult oracle = CalibrateRig(
       session.calibration.board, OracleViews(detected, session_dir, session.calibration.board, gt, oracle_noise_px), options, NullJob());
   std::printf(
@@ -218,21 +247,32 @@ void Synthetic(const fs::path& session_dir, const RigCalibrationOptions& options
       "%.4f px\n",
       session_dir.string().c_str(), result.num_corners, result.num_outliers,
       result.num_dropped_views + result.num_oblique_views, result.num_oblique_views, result.rms_px);
-  std::vector<CameraViews> exact = OracleViews(detected, session_dir, session.calibration.board, gt, 0.0);
-  PrintCornerAccuracy(detected, exact, session.calibration.board, gt,
-                      JsonValue::ParseFile(session_dir / "ground_truth" / "board_poses.json"), num_worst_views);
+  const nlohmann::json board_poses = JsonValue::ParseFile(session_dir / "ground_truth" / "board_poses.json");
+  if (options.lens_pass) {
+    std::printf("  first pass (no lens):\n");
+    PrintCornerAccuracy(first_detected, OracleViews(first_detected, session_dir, session.calibration.board, gt, 0.0),
+                        session.calibration.board, gt, board_poses, 0);
+    std::printf("  through the first pass's lenses:\n");
+  }
+  PrintCornerAccuracy(detected, OracleViews(detected, session_dir, session.calibration.board, gt, 0.0),
+                      session.calibration.board, gt, board_poses, num_worst_views);
   const Errors base = Worst(result.initial, gt, true, "OpenCV");
+  const Errors one_pass = Worst(first.calibration, gt, false, "first");
   const Errors ours = Worst(result.calibration, gt, true, "ours(BA)");
   const Errors ideal = Worst(oracle.calibration, gt, false, "oracle");
-  std::printf("  %-28s %12s %10s %14s %8s %8s\n", "worst over cameras", "OpenCV init", "ours (BA)", "BA, oracle",
-              "target", "verdict");
-  const auto row = [](const char* what, double b, double o, double i, double target) {
-    std::printf("  %-28s %12.4f %10.4f %14.4f %8.2f %8s\n", what, b, o, i, target, Verdict(o, target));
+  std::printf("  %-28s %12s %12s %10s %14s %8s %8s\n", "worst over cameras", "OpenCV init", "BA, 1st pass",
+              "ours (BA)", "BA, oracle", "target", "verdict");
+  const auto row = [](const char* what, double b, double f, double o, double i, double target) {
+    std::printf("  %-28s %12.4f %12.4f %10.4f %14.4f %8.2f %8s\n", what, b, f, o, i, target, Verdict(o, target));
   };
-  row("focal length error [%]", base.focal_pct, ours.focal_pct, ideal.focal_pct, 0.3);
-  row("principal point error [px]", base.principal_px, ours.principal_px, ideal.principal_px, 1.5);
-  row("camera rotation error [deg]", base.rotation_deg, ours.rotation_deg, ideal.rotation_deg, 0.1);
-  row("camera centre error [mm]", base.centre_mm, ours.centre_mm, ideal.centre_mm, 1.0);
+  row("focal length error [%]", base.focal_pct, one_pass.focal_pct, ours.focal_pct, ideal.focal_pct, 0.3);
+  row("principal point error [px]", base.principal_px, one_pass.principal_px, ours.principal_px, ideal.principal_px,
+      1.5);
+  row("camera rotation error [deg]", base.rotation_deg, one_pass.rotation_deg, ours.rotation_deg, ideal.rotation_deg,
+      0.1);
+  row("camera centre error [mm]", base.centre_mm, one_pass.centre_mm, ours.centre_mm, ideal.centre_mm, 1.0);
+  std::printf("  %-28s %12.0f %12.0f %10.0f %14.0f\n", "rig scale error [ppm]", base.scale_ppm, one_pass.scale_ppm,
+              ours.scale_ppm, ideal.scale_ppm);
   std::printf("  (BA, oracle: the same views with the true corners plus %.3f px noise per axis, RMS %.3f px)\n",
               oracle_noise_px, oracle.rms_px);
   PrintUncertainty(result.calibration, gt, "ours(BA)");
@@ -280,10 +320,11 @@ int main(int argc, char** argv) {
   fs::path stereo = OpenCvStereoDir();
   RigCalibrationOptions options;
   int num_worst_views = 0;
-  // About our detector's error: median corner error 0.044 px = 1.18 sigma.
-  double oracle_noise_px = 0.04;
+  // About our detector's error: median corner error 0.011 px = 1.18 sigma.
+  double oracle_noise_px = 0.01;
   for (int i = 1; i < argc; ++i) {
     if (std::string(argv[i]) == "--unweighted") options.use_corner_covariances = false;
+    if (std::string(argv[i]) == "--one-pass") options.lens_pass = false;
   }
   for (int i = 1; i + 1 < argc; ++i) {
     const std::string a = argv[i];

@@ -26,9 +26,11 @@ constexpr double kMaxShiftPx = 2.0;
 constexpr int kMaxIterations = 30;
 // The error [px] an edge at a pixel axis shares along its whole length, for
 // GridLockingCovariance(). It stands for the corners of a view that share it
-// too, so it is well above one corner's excess error at an axis (about 0.05 px
-// on the virtual speaker's boards); anything in 0.3-1 px brings its six
-// calibration sessions (seeds 1-6) within target.
+// too, so it is well above one corner's excess error at an axis. Chosen for
+// the gradient constraint (0.3-1 px brought seeds 1-6 within target); with
+// the symmetry refinement 0.1, 0.2 and 0.4 px give the nine calibration
+// sessions' worst principal points within 0.03 px of each other, and 0.4 keeps
+// the corners' Mahalanobis 95th percentile near a Gaussian's.
 constexpr double kGridLockingPx = 0.4;
 
 Eigen::Vector2d Apply(const Eigen::Matrix3d& h, const Eigen::Vector2d& p) {
@@ -85,34 +87,32 @@ Eigen::Matrix2d GridLockingCovariance(const Eigen::Matrix2d& directions, const E
   return inverse * variances.asDiagonal() * inverse.transpose();
 }
 
-// Refines one ChArUco corner with the gradient constraint of Förstner &
-// Gülch (1987), the one cv::cornerSubPix solves: at every pixel q near the
-// corner p the grey gradient g(q) is perpendicular to q - p, so
-//   p = (sum g g^T)^-1 sum g g^T q.
-// cornerSubPix sums over a fixed square window, which on small or oblique
-// boards reaches the markers' edges (3 mm from the corner on the default
-// board) and is pulled towards them. Here the sum runs over the pixels whose
-// point on the board (through the local homography, re-centred on p) lies in
-// a cross around the corner that holds only the corner's two edges: the
-// strips of half-width `clear_m` along both edges, out to `arm_m`, less
-// kEdgeClearancePx in the image. The covariance is sigma^2 A^-1 plus
-// GridLockingCovariance(). Returns nothing when the cross is cut by the
-// image border, holds too little of either edge, or the corner moves more than
-// kMaxShiftPx.
-std::optional<Eigen::Vector2d> RefineCharucoCorner(const cv::Mat& gx, const cv::Mat& gy,
-                                                   const Eigen::Matrix3d& image_from_board,
-                                                   const Eigen::Vector2d& corner_in_board,
-                                                   const Eigen::Vector2d& start_px, double clear_m, double arm_m,
-                                                   Eigen::Matrix2d* covariance_px2) {
-  Eigen::Vector2d p = start_px;
-  for (int iteration = 0; iteration < kMaxIterations; ++iteration) {
-    // The homography moved so that the corner lands on p.
+// The region a ChArUco corner's refinement reads, for the corner placed at
+// image point p: the image points whose point on the board (through the local
+// homography, shifted so that the corner lands on p) lies in a cross around
+// the corner that holds only the corner's two edges, the strips of half-width
+// `clear_m` along both edges out to `arm_m`, less kEdgeClearancePx in the
+// image; and, of those, the ones whose mirror 2p - q is in it too. An
+// X-junction is point-symmetric about its centre whatever the tone curve and
+// blur, so a symmetric region keeps both refinements below unbiased even where
+// the edges' profiles are not (a gamma-encoded image), and perspective's
+// unequal arms cannot tip them.
+class CornerCross {
+ public:
+  // Empty when the cross folds (the homography reverses there) or holds no
+  // strip at all once the clearance is taken off.
+  static std::optional<CornerCross> At(const Eigen::Matrix3d& image_from_board, const Eigen::Vector2d& corner_in_board,
+                                       const Eigen::Vector2d& p, double clear_m, double arm_m) {
+    CornerCross cross;
+    cross.p_ = p;
+    cross.corner_ = corner_in_board;
     Eigen::Matrix3d shift = Eigen::Matrix3d::Identity();
     shift.block<2, 1>(0, 2) = p - Apply(image_from_board, corner_in_board);
     const Eigen::Matrix3d h = shift * image_from_board;
-    const Eigen::Matrix3d board_from_image = h.inverse();
-    // Its Jacobian at the corner [px/m], for the clearances in board units:
-    // a step du moves a pixel |det J| / |J_v| px away from the lines u = const.
+    cross.board_from_image_ = h.inverse();
+    // The homography's Jacobian at the corner [px/m], for the clearances in
+    // board units: a step du moves a pixel |det J| / |J_v| px away from the
+    // lines u = const.
     const Eigen::Vector3d c = h * corner_in_board.homogeneous();
     Eigen::Matrix<double, 2, 3> j;
     j.row(0) = (h.row(0) - c.x() / c.z() * h.row(2)) / c.z();
@@ -121,40 +121,90 @@ std::optional<Eigen::Vector2d> RefineCharucoCorner(const cv::Mat& gx, const cv::
     if (!(det > 0)) return std::nullopt;
     const double margin_u = kEdgeClearancePx * j.col(1).norm() / det;
     const double margin_v = kEdgeClearancePx * j.col(0).norm() / det;
-    const double strip_u = clear_m - margin_u, strip_v = clear_m - margin_v;
-    const double reach_u = arm_m - margin_u, reach_v = arm_m - margin_v;
-    if (strip_u <= 0 || strip_v <= 0) return std::nullopt;
-    // The cross's bounding box in the image.
-    double x0 = p.x(), x1 = p.x(), y0 = p.y(), y1 = p.y();
-    for (const Eigen::Vector2d& d : {Eigen::Vector2d(reach_u, strip_v), Eigen::Vector2d(reach_u, -strip_v),
-                                     Eigen::Vector2d(-reach_u, strip_v), Eigen::Vector2d(-reach_u, -strip_v),
-                                     Eigen::Vector2d(strip_u, reach_v), Eigen::Vector2d(-strip_u, reach_v),
-                                     Eigen::Vector2d(strip_u, -reach_v), Eigen::Vector2d(-strip_u, -reach_v)}) {
+    cross.strip_u_ = clear_m - margin_u, cross.strip_v_ = clear_m - margin_v;
+    cross.reach_u_ = arm_m - margin_u, cross.reach_v_ = arm_m - margin_v;
+    if (cross.strip_u_ <= 0 || cross.strip_v_ <= 0) return std::nullopt;
+    cross.px_per_m_u_ = det / j.col(1).norm(), cross.px_per_m_v_ = det / j.col(0).norm();
+    cross.edge_directions_ = j.leftCols<2>();
+    cross.edge_lengths_px_ = Eigen::Vector2d(2 * cross.reach_u_ * j.col(0).norm(), 2 * cross.reach_v_ * j.col(1).norm());
+    // The largest offset from p of the cross's outer corners.
+    for (const Eigen::Vector2d& d :
+         {Eigen::Vector2d(cross.reach_u_, cross.strip_v_), Eigen::Vector2d(cross.reach_u_, -cross.strip_v_),
+          Eigen::Vector2d(-cross.reach_u_, cross.strip_v_), Eigen::Vector2d(-cross.reach_u_, -cross.strip_v_),
+          Eigen::Vector2d(cross.strip_u_, cross.reach_v_), Eigen::Vector2d(-cross.strip_u_, cross.reach_v_),
+          Eigen::Vector2d(cross.strip_u_, -cross.reach_v_), Eigen::Vector2d(-cross.strip_u_, -cross.reach_v_)}) {
       const Eigen::Vector3d q = h * (corner_in_board + d).homogeneous();
       if (!(q.z() > 0)) return std::nullopt;
-      x0 = std::min(x0, q.x() / q.z()), x1 = std::max(x1, q.x() / q.z());
-      y0 = std::min(y0, q.y() / q.z()), y1 = std::max(y1, q.y() / q.z());
+      cross.half_size_px_ = std::max(cross.half_size_px_, (q.hnormalized() - p).lpNorm<Eigen::Infinity>());
     }
-    const int ix0 = static_cast<int>(std::floor(x0)), ix1 = static_cast<int>(std::ceil(x1));
-    const int iy0 = static_cast<int>(std::floor(y0)), iy1 = static_cast<int>(std::ceil(y1));
-    if (ix0 < 1 || iy0 < 1 || ix1 > gx.cols - 2 || iy1 > gx.rows - 2) return std::nullopt;
-    // Weight of a pixel by its board offset d from the corner: 1 inside the
-    // cross, falling to 0 over the last pixel before its edge.
-    const double px_per_m_u = det / j.col(1).norm(), px_per_m_v = det / j.col(0).norm();
-    const auto cross_weight = [&](const Eigen::Vector2d& d) {
-      const double along_u = std::min((strip_v - std::abs(d.y())) * px_per_m_v, (reach_u - std::abs(d.x())) * px_per_m_u);
-      const double along_v = std::min((strip_u - std::abs(d.x())) * px_per_m_u, (reach_v - std::abs(d.y())) * px_per_m_v);
-      return std::clamp(std::max(along_u, along_v), 0.0, 1.0);
-    };
-    // The region is made point-symmetric about p (q counts only if its
-    // mirror 2p - q is in the cross too): an X-junction is symmetric under
-    // that reflection whatever the tone curve and blur, so the solution is
-    // unbiased even where the edges' profiles are not (a gamma-encoded
-    // image), and perspective's unequal arms cannot tip it.
-    const auto symmetric_weight = [&](const Eigen::Vector2d& q) {
-      return std::min(cross_weight(Apply(board_from_image, q) - corner_in_board),
-                      cross_weight(Apply(board_from_image, 2 * p - q) - corner_in_board));
-    };
+    return cross;
+  }
+
+  // 1 where q and its mirror are inside the cross, falling to 0 over the last
+  // pixel before its edge.
+  double SymmetricWeight(const Eigen::Vector2d& q) const {
+    return std::min(Weight(Apply(board_from_image_, q) - corner_),
+                    Weight(Apply(board_from_image_, 2 * p_ - q) - corner_));
+  }
+  // Every point of the cross lies within this of p along both image axes.
+  double half_size_px() const { return half_size_px_; }
+  // Whether the cross, and with it every mirror, stays `margin_px` inside an
+  // image of this size.
+  bool Inside(const cv::Mat& image, double margin_px) const {
+    return p_.x() - half_size_px_ >= margin_px && p_.y() - half_size_px_ >= margin_px &&
+           p_.x() + half_size_px_ <= image.cols - 1 - margin_px && p_.y() + half_size_px_ <= image.rows - 1 - margin_px;
+  }
+  Eigen::Matrix2d GridLocking() const { return GridLockingCovariance(edge_directions_, edge_lengths_px_); }
+
+ private:
+  double Weight(const Eigen::Vector2d& d) const {
+    const double along_u =
+        std::min((strip_v_ - std::abs(d.y())) * px_per_m_v_, (reach_u_ - std::abs(d.x())) * px_per_m_u_);
+    const double along_v =
+        std::min((strip_u_ - std::abs(d.x())) * px_per_m_u_, (reach_v_ - std::abs(d.y())) * px_per_m_v_);
+    return std::clamp(std::max(along_u, along_v), 0.0, 1.0);
+  }
+
+  Eigen::Vector2d p_, corner_;
+  Eigen::Matrix3d board_from_image_;
+  double strip_u_ = 0, strip_v_ = 0, reach_u_ = 0, reach_v_ = 0, px_per_m_u_ = 0, px_per_m_v_ = 0;
+  double half_size_px_ = 0;
+  Eigen::Matrix2d edge_directions_;
+  Eigen::Vector2d edge_lengths_px_;
+};
+
+// Both edges must be seen: the smaller eigenvalue of the normal matrix is the
+// information across the weaker one.
+bool SeesBothEdges(const Eigen::Matrix2d& normal) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eigen(normal);
+  return eigen.eigenvalues()[0] > 1e-3 * eigen.eigenvalues()[1];
+}
+
+// Brings an interpolated ChArUco corner (about half a pixel off) to within a
+// few hundredths of a pixel, as the start of RefineBySymmetry(), with the
+// gradient constraint of Förstner & Gülch (1987), the one cv::cornerSubPix
+// solves: at every pixel q near the corner p the grey gradient g(q) is
+// perpendicular to q - p, so
+//   p = (sum g g^T)^-1 sum g g^T q,
+// summed over the CornerCross at p (cornerSubPix's fixed square window reaches
+// the markers' edges, 3 mm from the corner on the default board, on small or
+// oblique boards and is pulled towards them). Its error is phase-dependent
+// (pixel locking: about 0.04 px median, 0.13 px at the 95th percentile on the
+// virtual speaker's boards), so it only starts the symmetry refinement.
+// Returns nothing when the cross leaves the image, holds too little of either
+// edge, or the corner moves more than kMaxShiftPx.
+std::optional<Eigen::Vector2d> RefineByGradients(const cv::Mat& gx, const cv::Mat& gy,
+                                                 const Eigen::Matrix3d& image_from_board,
+                                                 const Eigen::Vector2d& corner_in_board,
+                                                 const Eigen::Vector2d& start_px, double clear_m, double arm_m) {
+  Eigen::Vector2d p = start_px;
+  for (int iteration = 0; iteration < kMaxIterations; ++iteration) {
+    const std::optional<CornerCross> cross = CornerCross::At(image_from_board, corner_in_board, p, clear_m, arm_m);
+    if (!cross || !cross->Inside(gx, 2.0)) return std::nullopt;
+    const int ix0 = static_cast<int>(std::floor(p.x() - cross->half_size_px()));
+    const int ix1 = static_cast<int>(std::ceil(p.x() + cross->half_size_px()));
+    const int iy0 = static_cast<int>(std::floor(p.y() - cross->half_size_px()));
+    const int iy1 = static_cast<int>(std::ceil(p.y() + cross->half_size_px()));
     Eigen::Matrix2d a = Eigen::Matrix2d::Zero();
     Eigen::Vector2d b = Eigen::Vector2d::Zero();
     for (int y = iy0; y <= iy1; ++y) {
@@ -162,7 +212,7 @@ std::optional<Eigen::Vector2d> RefineCharucoCorner(const cv::Mat& gx, const cv::
       const float* row_y = gy.ptr<float>(y);
       for (int x = ix0; x <= ix1; ++x) {
         const Eigen::Vector2d q(x, y);
-        const double w = symmetric_weight(q);
+        const double w = cross->SymmetricWeight(q);
         if (w <= 0) continue;
         const Eigen::Vector2d g(row_x[x], row_y[x]);
         const Eigen::Matrix2d ggt = w * g * g.transpose();
@@ -170,34 +220,123 @@ std::optional<Eigen::Vector2d> RefineCharucoCorner(const cv::Mat& gx, const cv::
         b += ggt * q;
       }
     }
-    // Both edges must be seen: the smaller eigenvalue of a is the gradient
-    // energy across the weaker one.
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eigen(a);
-    if (!(eigen.eigenvalues()[0] > 1e-3 * eigen.eigenvalues()[1])) return std::nullopt;
+    if (!SeesBothEdges(a)) return std::nullopt;
     const Eigen::Vector2d next = a.ldlt().solve(b);
     if (!next.allFinite() || (next - start_px).norm() > kMaxShiftPx) return std::nullopt;
     const double step = (next - p).norm();
     p = next;
-    if (step < 1e-4 || iteration + 1 == kMaxIterations) {
-      // The spread of the constraints about the solution, for the covariance
-      // sigma^2 A^-1 (Förstner & Gülch 1987).
-      double sum_r2 = 0.0, sum_w = 0.0;
-      for (int y = iy0; y <= iy1; ++y) {
-        const float* row_x = gx.ptr<float>(y);
-        const float* row_y = gy.ptr<float>(y);
-        for (int x = ix0; x <= ix1; ++x) {
-          const Eigen::Vector2d q(x, y);
-          const double w = symmetric_weight(q);
-          if (w <= 0) continue;
-          const double r = Eigen::Vector2d(row_x[x], row_y[x]).dot(q - p);
-          sum_r2 += w * r * r;
-          sum_w += w;
-        }
+    if (step < 1e-2) break;
+  }
+  return p;
+}
+
+// Bilinear interpolation in a CV_32F image; (x, y) at least one pixel inside.
+double Bilinear(const cv::Mat& image, double x, double y) {
+  const int ix = static_cast<int>(std::floor(x)), iy = static_cast<int>(std::floor(y));
+  const double fx = x - ix, fy = y - iy;
+  const float* r0 = image.ptr<float>(iy);
+  const float* r1 = image.ptr<float>(iy + 1);
+  return (1 - fy) * ((1 - fx) * r0[ix] + fx * r0[ix + 1]) + fy * ((1 - fx) * r1[ix] + fx * r1[ix + 1]);
+}
+
+// The lens's bend of a mirror through a corner at pixel p: lens distortion
+// curves the board's straight edges, and a curved X-junction is not
+// point-symmetric in the image, which pulls the symmetry fit towards the
+// edges' concave side (on the virtual speaker's lenses, k1 about -0.09, a
+// shrink of the boards by some 40-60 ppm and a rig scale off by 100-200
+// ppm). Straight in the undistorted image, the edges mirror exactly there:
+// the mirror of p + d is D(2 U(p) - U(p + d)) with U the lens's undistortion
+// and D its distortion, which to second order in d is p - d + c(d), c a
+// quadratic form per image axis (the linear terms cancel). c is fitted from
+// three exact mirrors at offsets of h px.
+class LensMirror {
+ public:
+  LensMirror() = default;
+  LensMirror(const CameraIntrinsics& lens, const Eigen::Vector2d& p, double h) {
+    const auto undistort = [&](const Eigen::Vector2d& q) {
+      double ray[3];
+      UnprojectPixel(lens.data(), q.data(), ray);
+      return Eigen::Vector2d(ray[0], ray[1]);
+    };
+    const Eigen::Vector2d centre = undistort(p);
+    const auto bend = [&](const Eigen::Vector2d& d) {
+      const Eigen::Vector2d m = 2 * centre - undistort(p + d);
+      const double point[3] = {m.x(), m.y(), 1.0};
+      Eigen::Vector2d pixel;
+      ProjectCameraPoint(lens.data(), point, pixel.data());
+      return Eigen::Vector2d(pixel - (p - d));
+    };
+    // c(h, 0) = h^2 (a11), c(0, h) = h^2 (a22), c(h, h) = h^2 (a11 + 2 a12 + a22).
+    const Eigen::Vector2d c1 = bend(Eigen::Vector2d(h, 0)) / (h * h);
+    const Eigen::Vector2d c2 = bend(Eigen::Vector2d(0, h)) / (h * h);
+    const Eigen::Vector2d c12 = 0.5 * (bend(Eigen::Vector2d(h, h)) / (h * h) - c1 - c2);
+    for (int axis = 0; axis < 2; ++axis) forms_[axis] << c1[axis], c12[axis], c12[axis], c2[axis];
+  }
+  // The mirror of p + d, less p - d.
+  Eigen::Vector2d operator()(const Eigen::Vector2d& d) const {
+    return Eigen::Vector2d(d.dot(forms_[0] * d), d.dot(forms_[1] * d));
+  }
+
+ private:
+  Eigen::Matrix2d forms_[2] = {Eigen::Matrix2d::Zero(), Eigen::Matrix2d::Zero()};
+};
+
+// Refines a ChArUco corner by its point symmetry (as Schöps et al. 2020
+// refine their features): the grey level at p + d equals the one at its
+// mirror p - d (bent by the lens when `lens` is given, LensMirror) for every
+// offset d in the corner's CornerCross, so p minimises
+//   sum_d w(d) (I(p + d) - I(p - d + c(d)))^2
+// (Gauss-Newton, the Jacobian from the Sobel gradients). Both samples are
+// interpolated, at mirrored sub-pixel phases, so neither side is smoothed
+// more than the other, and d runs over a grid of kSymmetryStepPx: with a
+// 1-px grid every sample shares one phase and the error is twice as
+// large. On the virtual speaker's boards this takes the gradient constraint's
+// median error from 0.042 to 0.011 px and its 95th percentile from 0.13 to
+// 0.035 px (docs/RESULTS.md). The covariance is the fit's, s^2 (J^T W J)^-1
+// scaled by the grid's oversampling, plus GridLockingCovariance(). Returns
+// nothing under the same conditions as RefineByGradients().
+constexpr double kSymmetryStepPx = 0.5;
+
+std::optional<Eigen::Vector2d> RefineBySymmetry(const cv::Mat& grey, const cv::Mat& gx, const cv::Mat& gy,
+                                                const Eigen::Matrix3d& image_from_board,
+                                                const Eigen::Vector2d& corner_in_board,
+                                                const Eigen::Vector2d& start_px, double clear_m, double arm_m,
+                                                const CameraIntrinsics* lens, Eigen::Matrix2d* covariance_px2) {
+  Eigen::Vector2d p = start_px;
+  for (int iteration = 0; iteration < kMaxIterations; ++iteration) {
+    const std::optional<CornerCross> cross = CornerCross::At(image_from_board, corner_in_board, p, clear_m, arm_m);
+    // The bend keeps mirrors within a pixel of p - d: 3 px of margin.
+    if (!cross || !cross->Inside(grey, 3.0)) return std::nullopt;
+    const int n = static_cast<int>(std::ceil(cross->half_size_px() / kSymmetryStepPx));
+    const LensMirror bend = lens ? LensMirror(*lens, p, cross->half_size_px()) : LensMirror();
+    Eigen::Matrix2d a = Eigen::Matrix2d::Zero();
+    Eigen::Vector2d b = Eigen::Vector2d::Zero();
+    double sum_r2 = 0, sum_w = 0;
+    // Half the offsets: -d pairs the same two points (to second order with
+    // the bend).
+    for (int iy = 0; iy <= n; ++iy) {
+      for (int ix = iy == 0 ? 1 : -n; ix <= n; ++ix) {
+        const Eigen::Vector2d d(ix * kSymmetryStepPx, iy * kSymmetryStepPx);
+        const Eigen::Vector2d q1 = p + d, q2 = p - d + bend(d);
+        const double w = cross->SymmetricWeight(q1);
+        if (w <= 0) continue;
+        const double r = Bilinear(grey, q1.x(), q1.y()) - Bilinear(grey, q2.x(), q2.y());
+        // q2 moves with p as p - d does (the bend's change with p is second order).
+        const Eigen::Vector2d g(Bilinear(gx, q1.x(), q1.y()) - Bilinear(gx, q2.x(), q2.y()),
+                                Bilinear(gy, q1.x(), q1.y()) - Bilinear(gy, q2.x(), q2.y()));
+        a += w * g * g.transpose();
+        b += w * g * r;
+        sum_r2 += w * r * r;
+        sum_w += w;
       }
-      if (!(sum_w > 3)) return std::nullopt;
-      *covariance_px2 = sum_r2 / (sum_w - 2) * a.inverse() +
-                        GridLockingCovariance(j.leftCols<2>(), Eigen::Vector2d(2 * reach_u * j.col(0).norm(),
-                                                                               2 * reach_v * j.col(1).norm()));
+    }
+    if (!SeesBothEdges(a) || !(sum_w > 3)) return std::nullopt;
+    const Eigen::Vector2d step = -a.ldlt().solve(b);
+    const Eigen::Vector2d next = p + step;
+    if (!next.allFinite() || (next - start_px).norm() > kMaxShiftPx) return std::nullopt;
+    p = next;
+    if (step.norm() < 1e-3 || iteration + 1 == kMaxIterations) {
+      *covariance_px2 = sum_r2 / (sum_w - 2) * kSymmetryStepPx * kSymmetryStepPx * a.inverse() + cross->GridLocking();
       break;
     }
   }
@@ -206,7 +345,7 @@ std::optional<Eigen::Vector2d> RefineCharucoCorner(const cv::Mat& gx, const cv::
 
 }  // namespace
 
-BoardObservation DetectBoard(const cv::Mat& image, const BoardSpec& board) {
+BoardObservation DetectBoard(const cv::Mat& image, const BoardSpec& board, const CameraIntrinsics* lens) {
   BoardObservation obs;
   if (image.empty()) return obs;
   cv::Mat grey;
@@ -245,6 +384,8 @@ BoardObservation DetectBoard(const cv::Mat& image, const BoardSpec& board) {
     cv::Mat gx, gy;
     cv::Sobel(grey, gx, CV_32F, 1, 0, 3, 1.0 / 8);
     cv::Sobel(grey, gy, CV_32F, 0, 1, 3, 1.0 / 8);
+    cv::Mat grey_f;
+    grey.convertTo(grey_f, CV_32F);
     const double square = board.square_size_m;
     const double clear = 0.5 * (board.square_size_m - board.marker_size_m);
     for (size_t i = 0; i < corners.size(); ++i) {
@@ -252,8 +393,11 @@ BoardObservation DetectBoard(const cv::Mat& image, const BoardSpec& board) {
       Eigen::Matrix2d covariance;
       const std::optional<Eigen::Matrix3d> h = LocalHomography(in_board, in_image, corner_in_board, 1.6 * square);
       if (!h) continue;
-      const std::optional<Eigen::Vector2d> refined =
-          RefineCharucoCorner(gx, gy, *h, corner_in_board, in_image[i], clear, square, &covariance);
+      std::optional<Eigen::Vector2d> refined =
+          RefineByGradients(gx, gy, *h, corner_in_board, in_image[i], clear, square);
+      if (refined) {
+        refined = RefineBySymmetry(grey_f, gx, gy, *h, corner_in_board, *refined, clear, square, lens, &covariance);
+      }
       if (!refined) continue;
       obs.corner_ids.push_back(ids[i]);
       obs.corners_px.push_back(*refined);

@@ -471,10 +471,15 @@ RigCalibrationResult CalibrateRig(const BoardSpec& board, const std::vector<Came
 }
 
 RigCalibrationResult CalibrateSession(const Session& session, const RigCalibrationOptions& options, JobControl& job) {
-  return CalibrateRig(session.calibration.board, DetectSessionBoards(session, options.threads, job), options, job);
+  const RigCalibrationResult first =
+      CalibrateRig(session.calibration.board, DetectSessionBoards(session, options.threads, job), options, job);
+  if (!options.lens_pass) return first;
+  return CalibrateRig(session.calibration.board,
+                      DetectSessionBoards(session, options.threads, job, &first.calibration), options, job);
 }
 
-std::vector<CameraViews> DetectSessionBoards(const Session& session, int threads, JobControl& job) {
+std::vector<CameraViews> DetectSessionBoards(const Session& session, int threads, JobControl& job,
+                                             const Calibration* lenses) {
   std::vector<std::string> missing;
   for (const SessionCamera& c : session.cameras) {
     bool found = false;
@@ -499,19 +504,21 @@ std::vector<CameraViews> DetectSessionBoards(const Session& session, int threads
                                                     c.width, c.height));
     total += readers.back()->num_frames();
   }
-  job.Begin("detecting the board", total);
+  job.Begin(lenses ? "detecting the board through the lenses" : "detecting the board", total);
   std::vector<CameraViews> cameras;
   for (size_t c = 0; c < session.cameras.size(); ++c) {
     const SessionCamera& camera = session.cameras[c];
     cameras.push_back({camera.id, camera.width, camera.height, {}});
     FrameReader& reader = *readers[c];
+    const CameraCalibration* calibrated = lenses ? lenses->Find(camera.id) : nullptr;
+    const CameraIntrinsics* lens = calibrated ? &calibrated->camera.intrinsics : nullptr;
     for (int64_t first = 0; first < reader.num_frames(); first += kBatch) {
       const int64_t count = std::min(kBatch, reader.num_frames() - first);
       std::vector<cv::Mat> images;
       for (int64_t f = first; f < first + count; ++f) images.push_back(reader.Read(f));
       std::vector<BoardObservation> found(static_cast<size_t>(count));
       ParallelFor(0, count, threads, [&](int64_t i) {
-        found[i] = DetectBoard(images[i], session.calibration.board);
+        found[i] = DetectBoard(images[i], session.calibration.board, lens);
         found[i].view = reader.FrameName(first + i);
         found[i].view_index = static_cast<int>(first + i);
         job.Advance();

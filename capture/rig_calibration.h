@@ -51,6 +51,10 @@ struct RigCalibrationOptions {
   // weight 1), scaled so that a corner of median precision has weight 1. The
   // outlier and bad-view tests then see whitened residuals.
   bool use_corner_covariances = true;
+  // CalibrateSession: after a first calibration, detect the boards again
+  // with each camera's lens (DetectBoard's `lens`: the corners' symmetry
+  // taken where the edges are straight) and calibrate again from those.
+  bool lens_pass = true;
   int max_iterations = 200;
   int threads = 0;                // 0: all cores
   void Check() const;
@@ -86,12 +90,14 @@ RigCalibrationResult CalibrateRig(const BoardSpec& board, const std::vector<Came
                                   const RigCalibrationOptions& options, JobControl& job);
 
 // Detects the board in every camera's calibration footage of a session
-// (parallel over `threads` threads, 0: all cores). Cameras without footage
-// are an error naming them; an unreadable image or video is an error naming
-// the file.
-std::vector<CameraViews> DetectSessionBoards(const Session& session, int threads, JobControl& job);
+// (parallel over `threads` threads, 0: all cores), through each camera's
+// lens when `lenses` holds it. Cameras without footage are an error naming
+// them; an unreadable image or video is an error naming the file.
+std::vector<CameraViews> DetectSessionBoards(const Session& session, int threads, JobControl& job,
+                                             const Calibration* lenses = nullptr);
 
-// DetectSessionBoards, then CalibrateRig.
+// DetectSessionBoards, then CalibrateRig; with options.lens_pass, both again
+// through the first calibration's lenses.
 RigCalibrationResult CalibrateSession(const Session& session, const RigCalibrationOptions& options,
                                       JobControl& job);
 

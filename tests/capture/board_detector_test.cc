@@ -22,7 +22,9 @@ namespace {
 // generator's poses; the detected ChArUco corners must sit on the true
 // projections, without a shared shift, and carry a covariance; and be better
 // than cv::cornerSubPix with a fixed window started from the same ArUco
-// interpolation (the previous detector).
+// interpolation (the previous detector). The bounds are the symmetry
+// refinement's: the gradient constraint alone gave median 0.040 px, 95th
+// percentile 0.33 px and a worst view bias of 0.13 px here.
 TEST(DetectBoard, CharucoCornersOnRenderedViews) {
   const std::vector<Camera> cameras = MakeCameraRig(CameraRigOptions{}, 3);
   const BoardSpec board = DefaultCalibrationBoard();
@@ -73,14 +75,58 @@ TEST(DetectBoard, CharucoCornersOnRenderedViews) {
   std::sort(errors.begin(), errors.end());
   std::sort(biases.begin(), biases.end());
   std::sort(baseline.begin(), baseline.end());
-  EXPECT_LT(errors[errors.size() / 2], 0.08) << "median corner error [px]";
-  EXPECT_LT(errors[errors.size() * 95 / 100], 0.5) << "95th percentile corner error [px]";
+  EXPECT_LT(errors[errors.size() / 2], 0.02) << "median corner error [px]";
+  EXPECT_LT(errors[errors.size() * 95 / 100], 0.06) << "95th percentile corner error [px]";
   EXPECT_LT(errors[errors.size() / 2], baseline[baseline.size() / 2]);
   EXPECT_LT(errors[errors.size() * 95 / 100], baseline[baseline.size() * 95 / 100]);
   std::printf("corner error [px]: median %.3f, p95 %.3f (cornerSubPix %.3f, %.3f); worst view bias %.3f\n",
               errors[errors.size() / 2], errors[errors.size() * 95 / 100], baseline[baseline.size() / 2],
               baseline[baseline.size() * 95 / 100], biases.back());
-  EXPECT_LT(biases.back(), 0.2) << "worst mean error of a view [px]";
+  EXPECT_LT(biases.back(), 0.04) << "worst mean error of a view [px]";
+}
+
+// The same rendered views detected without and with the camera's lens: the
+// lens's distortion curves the edges, which shrinks the boards when the
+// corners' symmetry is taken in the image; through the lens it is not. The
+// boards' scale error is the corners' error regressed on their offset from
+// the view's centre, pooled over views.
+TEST(DetectBoard, ThroughTheLensTheBoardsKeepTheirScale) {
+  const std::vector<Camera> cameras = MakeCameraRig(CameraRigOptions{}, 3);
+  ASSERT_LT(cameras[0].intrinsics.params[CameraIntrinsics::kK1], -0.05) << "a lens that bends the edges";
+  const BoardSpec board = DefaultCalibrationBoard();
+  const std::vector<Rigid3d> poses = MakeBoardPoses(board, 10, 4);
+  const double px_per_m = 8000.0;
+  const cv::Mat pattern = DrawBoardPattern(board, px_per_m);
+  const std::vector<Eigen::Vector3d> corners = BoardCorners(board);
+  double num[2] = {0, 0}, den[2] = {0, 0};
+  for (size_t c = 0; c < 2; ++c) {
+    const FaceRenderer renderer(cameras[c], CameraLook::Random(11 + c), 12 + c);
+    for (size_t p = 0; p < poses.size(); ++p) {
+      cv::Mat image;
+      int in_view = 0;
+      RenderBoardView(renderer, board, pattern, px_per_m, poses[p], 100 * c + p, &image, &in_view);
+      for (int with_lens = 0; with_lens < 2; ++with_lens) {
+        const BoardObservation o = DetectBoard(image, board, with_lens ? &cameras[c].intrinsics : nullptr);
+        if (o.size() < 6) continue;
+        std::vector<Eigen::Vector2d> truth;
+        Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+        for (size_t k = 0; k < o.size(); ++k) {
+          truth.push_back(*cameras[c].Project(poses[p] * corners[o.corner_ids[k]]));
+          centre += truth.back() / static_cast<double>(o.size());
+        }
+        for (size_t k = 0; k < o.size(); ++k) {
+          num[with_lens] += (o.corners_px[k] - truth[k]).dot(truth[k] - centre);
+          den[with_lens] += (truth[k] - centre).squaredNorm();
+        }
+      }
+    }
+  }
+  ASSERT_GT(den[0], 0.0);
+  ASSERT_GT(den[1], 0.0);
+  const double without = num[0] / den[0], with = num[1] / den[1];
+  std::printf("boards' scale error: %+.1f ppm in the image, %+.1f ppm through the lens\n", 1e6 * without, 1e6 * with);
+  EXPECT_LT(without, -1.5e-5) << "the bend this test is about";
+  EXPECT_LT(std::abs(with), 1e-5);
 }
 
 // A board square to the camera with its edges along the pixel axes, and the

@@ -10,6 +10,8 @@
 #include <string>
 
 #include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "capture/calibration_io.h"
 #include "capture/detection_io.h"
@@ -20,6 +22,7 @@
 #include "core/trajectory_io.h"
 #include "fitting/articulatory_model.h"
 #include "tests/cli/cli_test_util.h"
+#include "tests/temp_path.h"
 
 namespace fs = std::filesystem;
 
@@ -56,19 +59,48 @@ TEST_F(FittingCli, StepsNeedTheirInputs) {
 }
 
 TEST_F(FittingCli, CalibrateReportsTheIntrinsicsUncertainty) {
-  // 14 board views leave the principal points a pixel or more uncertain: each
-  // camera's line gives value +- sd, and the thin ones are warned about.
+  // Each camera's line gives value +- sd; 14 clean board views leave the
+  // principal points a few tenths of a pixel uncertain, so no warning.
   const RunResult calibrate = RunFacework("calibrate --session " + dir_->string());
   ASSERT_EQ(calibrate.status, 0) << calibrate.out;
   EXPECT_NE(calibrate.out.find("principal point "), std::string::npos) << calibrate.out;
   EXPECT_NE(calibrate.out.find(" +- "), std::string::npos) << calibrate.out;
-  EXPECT_NE(calibrate.out.find("warning: camera cam"), std::string::npos) << calibrate.out;
+  EXPECT_EQ(calibrate.out.find("warning: camera"), std::string::npos) << calibrate.out;
   const Calibration written = ReadCalibration(*dir_ / "derived" / "calibration.json");
   ASSERT_EQ(written.cameras.size(), 4u);
   for (const CameraCalibration& c : written.cameras) {
     ASSERT_TRUE(c.intrinsics_sd.has_value()) << c.camera.id;
-    EXPECT_GT((*c.intrinsics_sd)[CameraIntrinsics::kCx], 0.2) << c.camera.id;
-    EXPECT_LT((*c.intrinsics_sd)[CameraIntrinsics::kCx], 10.0) << c.camera.id;
+    EXPECT_GT((*c.intrinsics_sd)[CameraIntrinsics::kCx], 0.02) << c.camera.id;
+    EXPECT_LT((*c.intrinsics_sd)[CameraIntrinsics::kCx], 1.0) << c.camera.id;
+  }
+}
+
+TEST_F(FittingCli, CalibrateWarnsOfAnUncertainPrincipalPoint) {
+  // The same session with cam3's board views drowned in sensor noise: its
+  // principal point is then uncertain by more than a pixel, and the warning
+  // names that camera and no other.
+  const fs::path noisy = TempPath("fitting_cli_noisy");
+  fs::create_directories(noisy);
+  fs::copy_file(*dir_ / "session.json", noisy / "session.json");
+  fs::copy(*dir_ / "calibration", noisy / "calibration", fs::copy_options::recursive);
+  for (const char* d : {"frames", "audio", "labels"}) fs::create_directory_symlink(*dir_ / d, noisy / d);
+  cv::RNG rng(7);
+  for (const fs::directory_entry& e : fs::directory_iterator(noisy / "calibration" / "cam3")) {
+    const cv::Mat image = cv::imread(e.path().string());
+    ASSERT_FALSE(image.empty()) << e.path();
+    cv::Mat noise(image.size(), CV_32FC3), noisy_image;
+    rng.fill(noise, cv::RNG::NORMAL, 0, 60);  // grey levels
+    image.convertTo(noisy_image, CV_32FC3);
+    noisy_image += noise;
+    noisy_image.convertTo(noisy_image, CV_8UC3);
+    ASSERT_TRUE(cv::imwrite(e.path().string(), noisy_image)) << e.path();
+  }
+  const RunResult calibrate = RunFacework("calibrate --session " + noisy.string());
+  ASSERT_EQ(calibrate.status, 0) << calibrate.out;
+  EXPECT_NE(calibrate.out.find("warning: camera cam3: principal point uncertain"), std::string::npos)
+      << calibrate.out;
+  for (const char* clean : {"cam0", "cam1", "cam2"}) {
+    EXPECT_EQ(calibrate.out.find(std::string("warning: camera ") + clean), std::string::npos) << calibrate.out;
   }
 }
 

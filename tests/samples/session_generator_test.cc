@@ -2,6 +2,8 @@
 
 #include <filesystem>
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <map>
 
 #include <unistd.h>
@@ -210,16 +212,44 @@ TEST(SessionSynthOptions, InvalidInput) {
 namespace facework {
 namespace {
 
-// The calibrate step on the generated footage: a working rig, close to the truth.
+// The mean relative error of the baselines between the cameras' centres.
+double RigScaleError(const Calibration& estimated, const Calibration& truth) {
+  double sum = 0;
+  int pairs = 0;
+  for (size_t a = 0; a < estimated.cameras.size(); ++a) {
+    for (size_t b = a + 1; b < estimated.cameras.size(); ++b) {
+      const Camera& ea = estimated.cameras[a].camera;
+      const Camera& eb = estimated.cameras[b].camera;
+      sum += (ea.Centre() - eb.Centre()).norm() /
+                 (truth.Find(ea.id)->camera.Centre() - truth.Find(eb.id)->camera.Centre()).norm() -
+             1;
+      ++pairs;
+    }
+  }
+  return sum / pairs;
+}
+
+// The calibrate step on the generated footage: a working rig, close to the
+// truth; the second detection through the first pass's lenses lowers the
+// rig's scale error (the boards shrunk by the lens's bend of their edges:
+// 12 views, +298 -> +172 ppm here; on 60 views 65-199 -> -24...+41 ppm,
+// docs/RESULTS.md).
 TEST(GenerateSession, FootageCalibrates) {
   const Session session = LoadSession(Generated());
+  const Calibration truth = ReadCalibration(Generated() / "ground_truth" / "calibration.json");
+  RigCalibrationOptions one_pass;
+  one_pass.lens_pass = false;
+  const RigCalibrationResult first = CalibrateSession(session, one_pass, NullJob());
   const RigCalibrationResult r = CalibrateSession(session, RigCalibrationOptions{}, NullJob());
   EXPECT_LT(r.rms_px, 0.5);
-  const Calibration truth = ReadCalibration(Generated() / "ground_truth" / "calibration.json");
   for (const CameraCalibration& c : r.calibration.cameras) {
     const Camera& g = truth.Find(c.camera.id)->camera;
     EXPECT_NEAR(c.camera.intrinsics.fx() / g.intrinsics.fx(), 1.0, 0.01) << c.camera.id;
   }
+  const double scale_first = RigScaleError(first.calibration, truth), scale = RigScaleError(r.calibration, truth);
+  std::printf("rig scale error: %+.0f ppm in one pass, %+.0f ppm through the lenses\n", 1e6 * scale_first,
+              1e6 * scale);
+  EXPECT_LT(std::abs(scale), std::abs(scale_first));
 }
 
 }  // namespace
