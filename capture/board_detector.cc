@@ -18,7 +18,10 @@ namespace {
 
 // Pixels closer than this to an edge other than the corner's own two see
 // that edge's gradient: half a pixel of box antialiasing plus the Sobel
-// kernel's reach of one pixel, and half a pixel to spare.
+// kernel's reach of one pixel, and half a pixel to spare. The symmetry fit's
+// grey levels, bilinear, reach one pixel: clear too; its Jacobian (bilinear
+// Sobel) can see another edge on the cross's last pixel, which slows the
+// Gauss-Newton steps there but does not move their fixed point.
 constexpr double kEdgeClearancePx = 2.0;
 // A refined corner further than this from its interpolated start has
 // converged onto something else (a marker corner, a glint).
@@ -26,12 +29,12 @@ constexpr double kMaxShiftPx = 2.0;
 constexpr int kMaxIterations = 30;
 // The error [px] an edge at a pixel axis shares along its whole length, for
 // GridLockingCovariance(). It stands for the corners of a view that share it
-// too, so it is well above one corner's excess error at an axis. Chosen for
-// the gradient constraint (0.3-1 px brought seeds 1-6 within target); with
-// the symmetry refinement 0.1, 0.2 and 0.4 px give the nine calibration
-// sessions' worst principal points within 0.03 px of each other, and 0.4 keeps
-// the corners' Mahalanobis 95th percentile near a Gaussian's.
-constexpr double kGridLockingPx = 0.4;
+// too. It was 0.4 px for the gradient constraint (0.3-1 px brought seeds 1-6
+// within target); with the symmetry refinement 0.1, 0.2 and 0.4 px give the
+// nine calibration sessions' worst principal points within 0.03 px of each
+// other, and 0.1 px the corners' Mahalanobis norms nearest a Gaussian's and
+// the honestest intrinsic deviations (docs/RESULTS.md).
+constexpr double kGridLockingPx = 0.1;
 
 Eigen::Vector2d Apply(const Eigen::Matrix3d& h, const Eigen::Vector2d& p) {
   const Eigen::Vector3d q = h * p.homogeneous();
@@ -127,7 +130,9 @@ class CornerCross {
     cross.px_per_m_u_ = det / j.col(1).norm(), cross.px_per_m_v_ = det / j.col(0).norm();
     cross.edge_directions_ = j.leftCols<2>();
     cross.edge_lengths_px_ = Eigen::Vector2d(2 * cross.reach_u_ * j.col(0).norm(), 2 * cross.reach_v_ * j.col(1).norm());
-    // The largest offset from p of the cross's outer corners.
+    // Along each image axis, the cross's reach from p on its shorter side
+    // (the symmetric region reaches no further), from its outer corners.
+    Eigen::Vector2d reach_plus = Eigen::Vector2d::Zero(), reach_minus = Eigen::Vector2d::Zero();
     for (const Eigen::Vector2d& d :
          {Eigen::Vector2d(cross.reach_u_, cross.strip_v_), Eigen::Vector2d(cross.reach_u_, -cross.strip_v_),
           Eigen::Vector2d(-cross.reach_u_, cross.strip_v_), Eigen::Vector2d(-cross.reach_u_, -cross.strip_v_),
@@ -135,8 +140,11 @@ class CornerCross {
           Eigen::Vector2d(cross.strip_u_, -cross.reach_v_), Eigen::Vector2d(-cross.strip_u_, -cross.reach_v_)}) {
       const Eigen::Vector3d q = h * (corner_in_board + d).homogeneous();
       if (!(q.z() > 0)) return std::nullopt;
-      cross.half_size_px_ = std::max(cross.half_size_px_, (q.hnormalized() - p).lpNorm<Eigen::Infinity>());
+      const Eigen::Vector2d offset = q.hnormalized() - p;
+      reach_plus = reach_plus.cwiseMax(offset);
+      reach_minus = reach_minus.cwiseMax(-offset);
     }
+    cross.half_extent_px_ = reach_plus.cwiseMin(reach_minus);
     return cross;
   }
 
@@ -146,13 +154,14 @@ class CornerCross {
     return std::min(Weight(Apply(board_from_image_, q) - corner_),
                     Weight(Apply(board_from_image_, 2 * p_ - q) - corner_));
   }
-  // Every point of the cross lies within this of p along both image axes.
-  double half_size_px() const { return half_size_px_; }
-  // Whether the cross, and with it every mirror, stays `margin_px` inside an
-  // image of this size.
+  // Every point q with SymmetricWeight(q) > 0 lies within this of p along
+  // each image axis (x, y).
+  const Eigen::Vector2d& half_extent_px() const { return half_extent_px_; }
+  // Whether that box stays `margin_px` inside an image of this size.
   bool Inside(const cv::Mat& image, double margin_px) const {
-    return p_.x() - half_size_px_ >= margin_px && p_.y() - half_size_px_ >= margin_px &&
-           p_.x() + half_size_px_ <= image.cols - 1 - margin_px && p_.y() + half_size_px_ <= image.rows - 1 - margin_px;
+    const Eigen::Vector2d low = p_ - half_extent_px_, high = p_ + half_extent_px_;
+    return low.x() >= margin_px && low.y() >= margin_px && high.x() <= image.cols - 1 - margin_px &&
+           high.y() <= image.rows - 1 - margin_px;
   }
   Eigen::Matrix2d GridLocking() const { return GridLockingCovariance(edge_directions_, edge_lengths_px_); }
 
@@ -168,7 +177,7 @@ class CornerCross {
   Eigen::Vector2d p_, corner_;
   Eigen::Matrix3d board_from_image_;
   double strip_u_ = 0, strip_v_ = 0, reach_u_ = 0, reach_v_ = 0, px_per_m_u_ = 0, px_per_m_v_ = 0;
-  double half_size_px_ = 0;
+  Eigen::Vector2d half_extent_px_ = Eigen::Vector2d::Zero();
   Eigen::Matrix2d edge_directions_;
   Eigen::Vector2d edge_lengths_px_;
 };
@@ -200,11 +209,12 @@ std::optional<Eigen::Vector2d> RefineByGradients(const cv::Mat& gx, const cv::Ma
   Eigen::Vector2d p = start_px;
   for (int iteration = 0; iteration < kMaxIterations; ++iteration) {
     const std::optional<CornerCross> cross = CornerCross::At(image_from_board, corner_in_board, p, clear_m, arm_m);
-    if (!cross || !cross->Inside(gx, 2.0)) return std::nullopt;
-    const int ix0 = static_cast<int>(std::floor(p.x() - cross->half_size_px()));
-    const int ix1 = static_cast<int>(std::ceil(p.x() + cross->half_size_px()));
-    const int iy0 = static_cast<int>(std::floor(p.y() - cross->half_size_px()));
-    const int iy1 = static_cast<int>(std::ceil(p.y() + cross->half_size_px()));
+    // Integer pixels from floor(low) to ceil(high): one pixel of margin.
+    if (!cross || !cross->Inside(gx, 1.0)) return std::nullopt;
+    const int ix0 = static_cast<int>(std::floor(p.x() - cross->half_extent_px().x()));
+    const int ix1 = static_cast<int>(std::ceil(p.x() + cross->half_extent_px().x()));
+    const int iy0 = static_cast<int>(std::floor(p.y() - cross->half_extent_px().y()));
+    const int iy1 = static_cast<int>(std::ceil(p.y() + cross->half_extent_px().y()));
     Eigen::Matrix2d a = Eigen::Matrix2d::Zero();
     Eigen::Vector2d b = Eigen::Vector2d::Zero();
     for (int y = iy0; y <= iy1; ++y) {
@@ -243,16 +253,20 @@ double Bilinear(const cv::Mat& image, double x, double y) {
 // curves the board's straight edges, and a curved X-junction is not
 // point-symmetric in the image, which pulls the symmetry fit towards the
 // edges' concave side (on the virtual speaker's lenses, k1 about -0.09, a
-// shrink of the boards by some 40-60 ppm and a rig scale off by 100-200
-// ppm). Straight in the undistorted image, the edges mirror exactly there:
-// the mirror of p + d is D(2 U(p) - U(p + d)) with U the lens's undistortion
-// and D its distortion, which to second order in d is p - d + c(d), c a
-// quadratic form per image axis (the linear terms cancel). c is fitted from
-// three exact mirrors at offsets of h px.
+// shrink of the boards by some 30-60 ppm and a rig scale off by 65-200 ppm).
+// Straight in the undistorted image, the edges mirror exactly there: the
+// mirror of p + d is D(2 U(p) - U(p + d)) with U the lens's undistortion and
+// D its distortion, which to second order in d is p - d + c(d), c a quadratic
+// form per image axis (the linear terms cancel). c is fitted by central
+// differences from six exact mirrors at offsets of h px.
 class LensMirror {
  public:
   LensMirror() = default;
-  LensMirror(const CameraIntrinsics& lens, const Eigen::Vector2d& p, double h) {
+  // Empty when the lens gives no finite mirror there, or one bent by more
+  // than kMaxBendPx anywhere within `half_extent_px` of p (a lens that folds
+  // or a first calibration gone wrong).
+  static std::optional<LensMirror> At(const CameraIntrinsics& lens, const Eigen::Vector2d& p,
+                                      const Eigen::Vector2d& half_extent_px) {
     const auto undistort = [&](const Eigen::Vector2d& q) {
       double ray[3];
       UnprojectPixel(lens.data(), q.data(), ray);
@@ -266,20 +280,33 @@ class LensMirror {
       ProjectCameraPoint(lens.data(), point, pixel.data());
       return Eigen::Vector2d(pixel - (p - d));
     };
-    // c(h, 0) = h^2 (a11), c(0, h) = h^2 (a22), c(h, h) = h^2 (a11 + 2 a12 + a22).
-    const Eigen::Vector2d c1 = bend(Eigen::Vector2d(h, 0)) / (h * h);
-    const Eigen::Vector2d c2 = bend(Eigen::Vector2d(0, h)) / (h * h);
-    const Eigen::Vector2d c12 = 0.5 * (bend(Eigen::Vector2d(h, h)) / (h * h) - c1 - c2);
-    for (int axis = 0; axis < 2; ++axis) forms_[axis] << c1[axis], c12[axis], c12[axis], c2[axis];
+    // c(d) = (d^T A_x d, d^T A_y d): c(h, 0) = h^2 a11, c(0, h) = h^2 a22,
+    // c(h, h) = h^2 (a11 + 2 a12 + a22); each averaged with c(-d), which
+    // cancels the odd (third-order) part.
+    const double h = std::max(1.0, half_extent_px.maxCoeff());
+    const auto even = [&](const Eigen::Vector2d& d) { return Eigen::Vector2d(0.5 * (bend(d) + bend(-d)) / (h * h)); };
+    const Eigen::Vector2d c1 = even(Eigen::Vector2d(h, 0)), c2 = even(Eigen::Vector2d(0, h));
+    const Eigen::Vector2d c12 = 0.5 * (even(Eigen::Vector2d(h, h)) - c1 - c2);
+    LensMirror mirror;
+    for (int axis = 0; axis < 2; ++axis) mirror.forms_[axis] << c1[axis], c12[axis], c12[axis], c2[axis];
+    // |d^T A d| <= |A|_F |d|^2 for each axis.
+    const double bound = std::hypot(mirror.forms_[0].norm(), mirror.forms_[1].norm()) * half_extent_px.squaredNorm();
+    if (!(bound <= kMaxBendPx)) return std::nullopt;
+    return mirror;
   }
   // The mirror of p + d, less p - d.
   Eigen::Vector2d operator()(const Eigen::Vector2d& d) const {
     return Eigen::Vector2d(d.dot(forms_[0] * d), d.dot(forms_[1] * d));
   }
+  // A bound on |c(d)| for the samples RefineBySymmetry reads.
+  static constexpr double kMaxBendPx = 1.0;
 
  private:
   Eigen::Matrix2d forms_[2] = {Eigen::Matrix2d::Zero(), Eigen::Matrix2d::Zero()};
 };
+
+// The grid of offsets RefineBySymmetry samples [px].
+constexpr double kSymmetryStepPx = 0.5;
 
 // Refines a ChArUco corner by its point symmetry (as Schöps et al. 2020
 // refine their features): the grey level at p + d equals the one at its
@@ -288,34 +315,43 @@ class LensMirror {
 //   sum_d w(d) (I(p + d) - I(p - d + c(d)))^2
 // (Gauss-Newton, the Jacobian from the Sobel gradients). Both samples are
 // interpolated, at mirrored sub-pixel phases, so neither side is smoothed
-// more than the other, and d runs over a grid of kSymmetryStepPx: with a
-// 1-px grid every sample shares one phase and the error is twice as
-// large. On the virtual speaker's boards this takes the gradient constraint's
-// median error from 0.042 to 0.011 px and its 95th percentile from 0.13 to
-// 0.035 px (docs/RESULTS.md). The covariance is the fit's, s^2 (J^T W J)^-1
-// scaled by the grid's oversampling, plus GridLockingCovariance(). Returns
-// nothing under the same conditions as RefineByGradients().
-constexpr double kSymmetryStepPx = 0.5;
-
+// more than the other, and d runs over half a grid of kSymmetryStepPx (-d
+// pairs the same two points, up to the bend): with a 1-px grid every sample
+// shares one phase and the error is twice as large. On the virtual speaker's
+// boards the corners' median error falls from the gradient constraint's
+// 0.042 px to 0.008-0.010 px and their 95th percentile from 0.12-0.17 to
+// about 0.03 px (docs/RESULTS.md). The covariance is the fit's,
+// s^2 (J^T W J)^-1 times the grid's samples per pixel (neighbouring samples
+// interpolate the same pixels, so they count as one), plus
+// GridLockingCovariance(). Returns nothing when the cross and its mirrors
+// leave the image, the lens bends the mirrors too much, either edge is too
+// faint, or the corner ends up more than kMaxShiftPx from `anchor_px` (the
+// interpolated corner).
 std::optional<Eigen::Vector2d> RefineBySymmetry(const cv::Mat& grey, const cv::Mat& gx, const cv::Mat& gy,
                                                 const Eigen::Matrix3d& image_from_board,
                                                 const Eigen::Vector2d& corner_in_board,
-                                                const Eigen::Vector2d& start_px, double clear_m, double arm_m,
-                                                const CameraIntrinsics* lens, Eigen::Matrix2d* covariance_px2) {
+                                                const Eigen::Vector2d& start_px, const Eigen::Vector2d& anchor_px,
+                                                double clear_m, double arm_m, const CameraIntrinsics* lens,
+                                                Eigen::Matrix2d* covariance_px2) {
   Eigen::Vector2d p = start_px;
   for (int iteration = 0; iteration < kMaxIterations; ++iteration) {
     const std::optional<CornerCross> cross = CornerCross::At(image_from_board, corner_in_board, p, clear_m, arm_m);
-    // The bend keeps mirrors within a pixel of p - d: 3 px of margin.
-    if (!cross || !cross->Inside(grey, 3.0)) return std::nullopt;
-    const int n = static_cast<int>(std::ceil(cross->half_size_px() / kSymmetryStepPx));
-    const LensMirror bend = lens ? LensMirror(*lens, p, cross->half_size_px()) : LensMirror();
+    // Bilinear reads one pixel beyond a sample; mirrors stray by the bend.
+    const double margin_px = 1.0 + (lens ? LensMirror::kMaxBendPx : 0.0);
+    if (!cross || !cross->Inside(grey, margin_px)) return std::nullopt;
+    LensMirror bend;
+    if (lens) {
+      const std::optional<LensMirror> through_lens = LensMirror::At(*lens, p, cross->half_extent_px());
+      if (!through_lens) return std::nullopt;
+      bend = *through_lens;
+    }
+    const int nx = static_cast<int>(std::floor(cross->half_extent_px().x() / kSymmetryStepPx));
+    const int ny = static_cast<int>(std::floor(cross->half_extent_px().y() / kSymmetryStepPx));
     Eigen::Matrix2d a = Eigen::Matrix2d::Zero();
     Eigen::Vector2d b = Eigen::Vector2d::Zero();
     double sum_r2 = 0, sum_w = 0;
-    // Half the offsets: -d pairs the same two points (to second order with
-    // the bend).
-    for (int iy = 0; iy <= n; ++iy) {
-      for (int ix = iy == 0 ? 1 : -n; ix <= n; ++ix) {
+    for (int iy = 0; iy <= ny; ++iy) {
+      for (int ix = iy == 0 ? 1 : -nx; ix <= nx; ++ix) {
         const Eigen::Vector2d d(ix * kSymmetryStepPx, iy * kSymmetryStepPx);
         const Eigen::Vector2d q1 = p + d, q2 = p - d + bend(d);
         const double w = cross->SymmetricWeight(q1);
@@ -333,10 +369,11 @@ std::optional<Eigen::Vector2d> RefineBySymmetry(const cv::Mat& grey, const cv::M
     if (!SeesBothEdges(a) || !(sum_w > 3)) return std::nullopt;
     const Eigen::Vector2d step = -a.ldlt().solve(b);
     const Eigen::Vector2d next = p + step;
-    if (!next.allFinite() || (next - start_px).norm() > kMaxShiftPx) return std::nullopt;
+    if (!next.allFinite() || (next - anchor_px).norm() > kMaxShiftPx) return std::nullopt;
     p = next;
     if (step.norm() < 1e-3 || iteration + 1 == kMaxIterations) {
-      *covariance_px2 = sum_r2 / (sum_w - 2) * kSymmetryStepPx * kSymmetryStepPx * a.inverse() + cross->GridLocking();
+      const double samples_per_px = 1.0 / (kSymmetryStepPx * kSymmetryStepPx);
+      *covariance_px2 = samples_per_px * sum_r2 / (sum_w - 2) * a.inverse() + cross->GridLocking();
       break;
     }
   }
@@ -396,7 +433,8 @@ BoardObservation DetectBoard(const cv::Mat& image, const BoardSpec& board, const
       std::optional<Eigen::Vector2d> refined =
           RefineByGradients(gx, gy, *h, corner_in_board, in_image[i], clear, square);
       if (refined) {
-        refined = RefineBySymmetry(grey_f, gx, gy, *h, corner_in_board, *refined, clear, square, lens, &covariance);
+        refined = RefineBySymmetry(grey_f, gx, gy, *h, corner_in_board, *refined, in_image[i], clear, square, lens,
+                                   &covariance);
       }
       if (!refined) continue;
       obs.corner_ids.push_back(ids[i]);

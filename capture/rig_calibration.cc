@@ -474,8 +474,16 @@ RigCalibrationResult CalibrateSession(const Session& session, const RigCalibrati
   const RigCalibrationResult first =
       CalibrateRig(session.calibration.board, DetectSessionBoards(session, options.threads, job), options, job);
   if (!options.lens_pass) return first;
-  return CalibrateRig(session.calibration.board,
-                      DetectSessionBoards(session, options.threads, job, &first.calibration), options, job);
+  try {
+    return CalibrateRig(session.calibration.board,
+                        DetectSessionBoards(session, options.threads, job, &first.calibration), options, job);
+  } catch (const Error& e) {
+    // Fewer corners through the lenses (a lens that bends them too much)
+    // can leave a camera short of views: the first calibration stands.
+    RigCalibrationResult kept = first;
+    kept.lens_pass_skipped = e.what();
+    return kept;
+  }
 }
 
 std::vector<CameraViews> DetectSessionBoards(const Session& session, int threads, JobControl& job,

@@ -75,6 +75,9 @@ struct RigCalibrationResult {
   // Before the bundle adjustment: OpenCV's per-camera calibrateCamera and
   // the extrinsics chained through shared views (the baseline).
   Calibration initial;
+  // CalibrateSession: why the second pass through the lenses was given up
+  // (the result is then the first pass's); empty when it ran or was not asked.
+  std::string lens_pass_skipped;
 };
 
 // Calibrates a rig from board observations: each camera's intrinsics and its
@@ -97,7 +100,8 @@ std::vector<CameraViews> DetectSessionBoards(const Session& session, int threads
                                              const Calibration* lenses = nullptr);
 
 // DetectSessionBoards, then CalibrateRig; with options.lens_pass, both again
-// through the first calibration's lenses.
+// through the first calibration's lenses, unless that second calibration
+// fails (RigCalibrationResult::lens_pass_skipped says why).
 RigCalibrationResult CalibrateSession(const Session& session, const RigCalibrationOptions& options,
                                       JobControl& job);
 

@@ -17,7 +17,8 @@ std::filesystem::path OutputDir(const CommonOptions& options, const Session& ses
 namespace {
 
 // A principal point less certain than this [px, 1 sd] is worth a warning:
-// on the virtual speaker's 60 views it is 0.3-0.7 px (docs/RESULTS.md).
+// on the virtual speaker's 60 views it is about 0.1 px, on 14 views 0.2-0.5
+// px (docs/RESULTS.md).
 constexpr double kUncertainPrincipalPx = 1.0;
 
 }  // namespace
@@ -36,6 +37,10 @@ void RunCalibrate(const CommonOptions& options) {
                       result.num_dropped_views, " off together, ", result.num_oblique_views,
                       " too oblique), RMS ", Fixed(result.rms_px, 4),
                       " px; world = camera ", result.reference_camera, " -> ", path.string()));
+  if (!result.lens_pass_skipped.empty()) {
+    Say(options, StrCat("  warning: the second pass through the lenses was skipped (", result.lens_pass_skipped,
+                        "); this is the first pass's calibration"));
+  }
   for (const CameraCalibration& c : result.calibration.cameras) {
     const CameraIntrinsics& k = c.camera.intrinsics;
     // Value and, when the adjustment gave one, its standard deviation.

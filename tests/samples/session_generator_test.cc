@@ -232,8 +232,8 @@ double RigScaleError(const Calibration& estimated, const Calibration& truth) {
 // The calibrate step on the generated footage: a working rig, close to the
 // truth; the second detection through the first pass's lenses lowers the
 // rig's scale error (the boards shrunk by the lens's bend of their edges:
-// 12 views, +298 -> +172 ppm here; on 60 views 65-199 -> -24...+41 ppm,
-// docs/RESULTS.md).
+// +284 -> +146 ppm on these 12 views; on 60 views +68...+182 ->
+// -25...+36 ppm, docs/RESULTS.md).
 TEST(GenerateSession, FootageCalibrates) {
   const Session session = LoadSession(Generated());
   const Calibration truth = ReadCalibration(Generated() / "ground_truth" / "calibration.json");
