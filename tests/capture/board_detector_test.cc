@@ -129,6 +129,32 @@ TEST(DetectBoard, ThroughTheLensTheBoardsKeepTheirScale) {
   EXPECT_LT(std::abs(with), 1e-5);
 }
 
+// A lens that is far off (a first calibration gone wrong, or one that folds
+// inside the image) bends the mirrors by pixels: those corners are dropped,
+// never read outside the image nor returned as NaN.
+TEST(DetectBoard, AWrongLensDropsCornersSafely) {
+  const std::vector<Camera> cameras = MakeCameraRig(CameraRigOptions{}, 3);
+  const BoardSpec board = DefaultCalibrationBoard();
+  const std::vector<Rigid3d> poses = MakeBoardPoses(board, 3, 4);
+  const double px_per_m = 8000.0;
+  const cv::Mat pattern = DrawBoardPattern(board, px_per_m);
+  const FaceRenderer renderer(cameras[0], CameraLook::Random(11), 12);
+  for (const double k1 : {-3.0, 5.0}) {
+    CameraIntrinsics wrong = cameras[0].intrinsics;
+    wrong.params[CameraIntrinsics::kK1] = k1;
+    for (size_t p = 0; p < poses.size(); ++p) {
+      cv::Mat image;
+      int in_view = 0;
+      RenderBoardView(renderer, board, pattern, px_per_m, poses[p], p, &image, &in_view);
+      const BoardObservation right = DetectBoard(image, board, &cameras[0].intrinsics);
+      const BoardObservation o = DetectBoard(image, board, &wrong);
+      ASSERT_GE(right.size(), 20u) << "view " << p;
+      EXPECT_LT(2 * o.size(), right.size()) << "k1 " << k1 << ", view " << p;
+      for (const Eigen::Vector2d& c : o.corners_px) EXPECT_TRUE(c.allFinite());
+    }
+  }
+}
+
 // A board square to the camera with its edges along the pixel axes, and the
 // same board rolled by 30 degrees: the gradient constraints of the aligned
 // edges scatter least, yet their corners must carry the larger covariance
