@@ -70,17 +70,7 @@ Errors Worst(const Calibration& est, const Calibration& gt, bool print, const ch
     worst.rotation_deg = std::max(worst.rotation_deg, rotation);
     worst.centre_mm = std::max(worst.centre_mm, centre);
   }
-  int pairs = 0;
-  for (size_t a = 0; a < est.cameras.size(); ++a) {
-    for (size_t b = a + 1; b < est.cameras.size(); ++b) {
-      const Camera& ea = est.cameras[a].camera;
-      const Camera& eb = est.cameras[b].camera;
-      const double truth = (gt.Find(ea.id)->camera.Centre() - gt.Find(eb.id)->camera.Centre()).norm();
-      worst.scale_ppm += 1e6 * ((ea.Centre() - eb.Centre()).norm() / truth - 1);
-      ++pairs;
-    }
-  }
-  if (pairs > 0) worst.scale_ppm /= pairs;
+  worst.scale_ppm = 1e6 * RigScaleError(est, gt);
   return worst;
 }
 

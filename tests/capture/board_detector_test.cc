@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <vector>
 
 #include <Eigen/Geometry>
@@ -18,6 +19,44 @@
 namespace facework {
 namespace {
 
+// The virtual speaker's board at `num_poses` of the generator's poses, as the
+// first cameras of its rig render it (each camera with its own look; view p
+// of camera c with noise seed 100 c + p).
+class RenderedBoardViews {
+ public:
+  explicit RenderedBoardViews(int num_poses)
+      : cameras_(MakeCameraRig(CameraRigOptions{}, 3)),
+        board_(DefaultCalibrationBoard()),
+        poses_(MakeBoardPoses(board_, num_poses, 4)),
+        pattern_(DrawBoardPattern(board_, kPxPerM)),
+        corners_(BoardCorners(board_)) {
+    for (size_t c = 0; c < 2; ++c) {
+      renderers_.push_back(std::make_unique<FaceRenderer>(cameras_[c], CameraLook::Random(11 + c), 12 + c));
+    }
+  }
+  const BoardSpec& board() const { return board_; }
+  const Camera& camera(size_t c) const { return cameras_[c]; }
+  size_t num_cameras() const { return renderers_.size(); }
+  size_t num_poses() const { return poses_.size(); }
+  // View p as camera c sees it; *in_view: the inner corners inside the image.
+  cv::Mat Render(size_t c, size_t p, int* in_view) const {
+    cv::Mat image;
+    RenderBoardView(*renderers_[c], board_, pattern_, kPxPerM, poses_[p], 100 * c + p, &image, in_view);
+    return image;
+  }
+  // Where camera c sees corner `id` of view p.
+  Eigen::Vector2d Truth(size_t c, size_t p, int id) const { return *cameras_[c].Project(poses_[p] * corners_[id]); }
+
+ private:
+  static constexpr double kPxPerM = 8000.0;
+  std::vector<Camera> cameras_;
+  BoardSpec board_;
+  std::vector<Rigid3d> poses_;
+  cv::Mat pattern_;
+  std::vector<Eigen::Vector3d> corners_;
+  std::vector<std::unique_ptr<FaceRenderer>> renderers_;
+};
+
 // The virtual speaker's board in front of one of its cameras, rendered at the
 // generator's poses; the detected ChArUco corners must sit on the true
 // projections, without a shared shift, and carry a covariance; and be better
@@ -26,21 +65,15 @@ namespace {
 // refinement's: the gradient constraint alone gave median 0.040 px, 95th
 // percentile 0.33 px and a worst view bias of 0.13 px here.
 TEST(DetectBoard, CharucoCornersOnRenderedViews) {
-  const std::vector<Camera> cameras = MakeCameraRig(CameraRigOptions{}, 3);
-  const BoardSpec board = DefaultCalibrationBoard();
-  const std::vector<Rigid3d> poses = MakeBoardPoses(board, 10, 4);
-  const double px_per_m = 8000.0;
-  const cv::Mat pattern = DrawBoardPattern(board, px_per_m);
-  const std::vector<Eigen::Vector3d> corners = BoardCorners(board);
+  const RenderedBoardViews views_of(10);
+  const BoardSpec& board = views_of.board();
   std::vector<double> errors, biases, baseline;
   int views = 0;
   const cv::Ptr<cv::aruco::CharucoBoard> charuco = CreateCharucoBoard(board);
-  for (size_t c = 0; c < 2; ++c) {
-    const FaceRenderer renderer(cameras[c], CameraLook::Random(11 + c), 12 + c);
-    for (size_t p = 0; p < poses.size(); ++p) {
-      cv::Mat image;
+  for (size_t c = 0; c < views_of.num_cameras(); ++c) {
+    for (size_t p = 0; p < views_of.num_poses(); ++p) {
       int in_view = 0;
-      RenderBoardView(renderer, board, pattern, px_per_m, poses[p], 100 * c + p, &image, &in_view);
+      const cv::Mat image = views_of.Render(c, p, &in_view);
       const BoardObservation o = DetectBoard(image, board);
       ASSERT_EQ(o.corner_covariances_px2.size(), o.size());
       EXPECT_LE(static_cast<int>(o.size()), in_view);
@@ -48,7 +81,7 @@ TEST(DetectBoard, CharucoCornersOnRenderedViews) {
       ++views;
       Eigen::Vector2d mean = Eigen::Vector2d::Zero();
       for (size_t k = 0; k < o.size(); ++k) {
-        const Eigen::Vector2d truth = *cameras[c].Project(poses[p] * corners[o.corner_ids[k]]);
+        const Eigen::Vector2d truth = views_of.Truth(c, p, o.corner_ids[k]);
         errors.push_back((o.corners_px[k] - truth).norm());
         mean += (o.corners_px[k] - truth) / static_cast<double>(o.size());
         const Eigen::Matrix2d& cov = o.corner_covariances_px2[k];
@@ -66,7 +99,7 @@ TEST(DetectBoard, CharucoCornersOnRenderedViews) {
       cv::cornerSubPix(grey, start, cv::Size(5, 5), cv::Size(-1, -1),
                        cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 60, 1e-3));
       for (size_t k = 0; k < start.size(); ++k) {
-        const Eigen::Vector2d truth = *cameras[c].Project(poses[p] * corners[ids[k]]);
+        const Eigen::Vector2d truth = views_of.Truth(c, p, ids[k]);
         baseline.push_back((Eigen::Vector2d(start[k].x, start[k].y) - truth).norm());
       }
     }
@@ -91,27 +124,21 @@ TEST(DetectBoard, CharucoCornersOnRenderedViews) {
 // boards' scale error is the corners' error regressed on their offset from
 // the view's centre, pooled over views.
 TEST(DetectBoard, ThroughTheLensTheBoardsKeepTheirScale) {
-  const std::vector<Camera> cameras = MakeCameraRig(CameraRigOptions{}, 3);
-  ASSERT_LT(cameras[0].intrinsics.params[CameraIntrinsics::kK1], -0.05) << "a lens that bends the edges";
-  const BoardSpec board = DefaultCalibrationBoard();
-  const std::vector<Rigid3d> poses = MakeBoardPoses(board, 10, 4);
-  const double px_per_m = 8000.0;
-  const cv::Mat pattern = DrawBoardPattern(board, px_per_m);
-  const std::vector<Eigen::Vector3d> corners = BoardCorners(board);
+  const RenderedBoardViews views_of(10);
+  ASSERT_LT(views_of.camera(0).intrinsics.params[CameraIntrinsics::kK1], -0.05) << "a lens that bends the edges";
   double num[2] = {0, 0}, den[2] = {0, 0};
-  for (size_t c = 0; c < 2; ++c) {
-    const FaceRenderer renderer(cameras[c], CameraLook::Random(11 + c), 12 + c);
-    for (size_t p = 0; p < poses.size(); ++p) {
-      cv::Mat image;
+  for (size_t c = 0; c < views_of.num_cameras(); ++c) {
+    const CameraIntrinsics& lens = views_of.camera(c).intrinsics;
+    for (size_t p = 0; p < views_of.num_poses(); ++p) {
       int in_view = 0;
-      RenderBoardView(renderer, board, pattern, px_per_m, poses[p], 100 * c + p, &image, &in_view);
+      const cv::Mat image = views_of.Render(c, p, &in_view);
       for (int with_lens = 0; with_lens < 2; ++with_lens) {
-        const BoardObservation o = DetectBoard(image, board, with_lens ? &cameras[c].intrinsics : nullptr);
+        const BoardObservation o = DetectBoard(image, views_of.board(), with_lens ? &lens : nullptr);
         if (o.size() < 6) continue;
         std::vector<Eigen::Vector2d> truth;
         Eigen::Vector2d centre = Eigen::Vector2d::Zero();
         for (size_t k = 0; k < o.size(); ++k) {
-          truth.push_back(*cameras[c].Project(poses[p] * corners[o.corner_ids[k]]));
+          truth.push_back(views_of.Truth(c, p, o.corner_ids[k]));
           centre += truth.back() / static_cast<double>(o.size());
         }
         for (size_t k = 0; k < o.size(); ++k) {
@@ -133,22 +160,17 @@ TEST(DetectBoard, ThroughTheLensTheBoardsKeepTheirScale) {
 // inside the image) bends the mirrors by pixels: those corners are dropped,
 // never read outside the image nor returned as NaN.
 TEST(DetectBoard, AWrongLensDropsCornersSafely) {
-  const std::vector<Camera> cameras = MakeCameraRig(CameraRigOptions{}, 3);
-  const BoardSpec board = DefaultCalibrationBoard();
-  const std::vector<Rigid3d> poses = MakeBoardPoses(board, 3, 4);
-  const double px_per_m = 8000.0;
-  const cv::Mat pattern = DrawBoardPattern(board, px_per_m);
-  const FaceRenderer renderer(cameras[0], CameraLook::Random(11), 12);
-  for (const double k1 : {-3.0, 5.0}) {
-    CameraIntrinsics wrong = cameras[0].intrinsics;
-    wrong.params[CameraIntrinsics::kK1] = k1;
-    for (size_t p = 0; p < poses.size(); ++p) {
-      cv::Mat image;
-      int in_view = 0;
-      RenderBoardView(renderer, board, pattern, px_per_m, poses[p], p, &image, &in_view);
-      const BoardObservation right = DetectBoard(image, board, &cameras[0].intrinsics);
-      const BoardObservation o = DetectBoard(image, board, &wrong);
-      ASSERT_GE(right.size(), 20u) << "view " << p;
+  const RenderedBoardViews views_of(3);
+  const CameraIntrinsics& lens = views_of.camera(0).intrinsics;
+  for (size_t p = 0; p < views_of.num_poses(); ++p) {
+    int in_view = 0;
+    const cv::Mat image = views_of.Render(0, p, &in_view);
+    const BoardObservation right = DetectBoard(image, views_of.board(), &lens);
+    ASSERT_GE(right.size(), 20u) << "view " << p;
+    for (const double k1 : {-3.0, 5.0}) {
+      CameraIntrinsics wrong = lens;
+      wrong.params[CameraIntrinsics::kK1] = k1;
+      const BoardObservation o = DetectBoard(image, views_of.board(), &wrong);
       EXPECT_LT(2 * o.size(), right.size()) << "k1 " << k1 << ", view " << p;
       for (const Eigen::Vector2d& c : o.corners_px) EXPECT_TRUE(c.allFinite());
     }

@@ -14,6 +14,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "bench/alignment.h"
 #include "capture/board.h"
 #include "capture/calibration_io.h"
 #include "capture/rig_calibration.h"
@@ -211,23 +212,6 @@ TEST(SessionSynthOptions, InvalidInput) {
 
 namespace facework {
 namespace {
-
-// The mean relative error of the baselines between the cameras' centres.
-double RigScaleError(const Calibration& estimated, const Calibration& truth) {
-  double sum = 0;
-  int pairs = 0;
-  for (size_t a = 0; a < estimated.cameras.size(); ++a) {
-    for (size_t b = a + 1; b < estimated.cameras.size(); ++b) {
-      const Camera& ea = estimated.cameras[a].camera;
-      const Camera& eb = estimated.cameras[b].camera;
-      sum += (ea.Centre() - eb.Centre()).norm() /
-                 (truth.Find(ea.id)->camera.Centre() - truth.Find(eb.id)->camera.Centre()).norm() -
-             1;
-      ++pairs;
-    }
-  }
-  return sum / pairs;
-}
 
 // The calibrate step on the generated footage: a working rig, close to the
 // truth; the second detection through the first pass's lenses lowers the
