@@ -11,14 +11,15 @@
 //
 // Reference parameters: the model's own least-squares parameters of the TRUE
 // beads (true head-frame beads mapped into our head frame by one similarity
-// fitted between the shapes' means): what perfect tracking would return.
+// fitted between the shapes' means, beads weighted as the model weighs
+// them): what perfect tracking would return.
 // Parameter RMSE is given in % of the reference's range over the session.
 // Bead error: model beads in the world (world_from_head * model(a)) against
 // the true world beads, after one rigid fit of our world onto the truth's
 // (the calibration's gauge), over every bead of every fitted frame.
 // Speed: the tracking alone (association + Ceres) over preloaded detections,
 // one thread, with all cameras and with the first three.
-//   bench_model_tracking_eval --session DIR [--cameras N]
+//   bench_model_tracking_eval --session DIR [--no-bead-weights]
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
@@ -67,8 +68,11 @@ int main(int argc, char** argv) {
     if (a == "--sigma-translation") options.sigma_translation_m = std::stod(argv[++i]);
     if (a == "--huber") options.huber_px = std::stod(argv[++i]);
   }
+  // --no-bead-weights: every bead weighs alike in the model (as before the
+  // weights), for the comparison.
+  const bool bead_weights = std::find(argv + 1, argv + argc, std::string("--no-bead-weights")) == argv + argc;
   if (session_dir.empty()) {
-    std::fprintf(stderr, "usage: bench_model_tracking_eval --session DIR (after `facework run DIR`)\n");
+    std::fprintf(stderr, "usage: bench_model_tracking_eval --session DIR [--no-bead-weights] (after `facework run DIR`)\n");
     return 2;
   }
   try {
@@ -85,7 +89,8 @@ int main(int argc, char** argv) {
     }
     const HeadPoseTrack pose = EstimateHeadPose(measured, rigid, HeadPoseOptions{});
     const MarkerSet in_head = ToHeadFrame(filled, pose);
-    const ArticulatoryModel model = LearnArticulatoryModel(in_head, DefaultGuidedPcaRecipe(session.beads));
+    ArticulatoryModel model = LearnArticulatoryModel(in_head, DefaultGuidedPcaRecipe(session.beads));
+    if (!bead_weights) model.bead_weight.resize(0);
     const int k = model.num_parameters();
     const int64_t n = filled.num_frames();
     std::vector<CameraDetections> detections;
@@ -127,21 +132,29 @@ int main(int argc, char** argv) {
       }
     }
     const Rigid3d gt_from_est = *FitRigid(a, b);
-    // True head-frame beads into our head frame: one similarity between the mean shapes.
+    // True head-frame beads into our head frame: one similarity between the
+    // mean shapes, each bead weighted as the model weighs it (a bead it
+    // trusts little, being measured badly, should not tilt the alignment:
+    // at the chin 0.01 degree is 0.02 mm, a few % of jaw advance's range).
     std::vector<Eigen::Vector3d> true_mean(model.num_beads(), Eigen::Vector3d::Zero()), our_mean;
+    std::vector<double> bead_weight;
     for (int m = 0; m < model.num_beads(); ++m) {
       for (int64_t f = 0; f < n; ++f) true_mean[m] += At(true_head, f, m) / static_cast<double>(n);
       our_mean.push_back(model.pca.mean.segment<3>(3 * m));
+      bead_weight.push_back(model.BeadWeight(m));
     }
-    double s;
-    Eigen::Matrix3d r;
-    Eigen::Vector3d t;
-    FitSimilarity(true_mean, our_mean, &s, &r, &t, true);
-    MarkerSet true_in_ours = MakeMarkerSet(model.bead_ids, filled.positions.time_base(), n);
-    for (int64_t f = 0; f < n; ++f) {
-      for (int m = 0; m < model.num_beads(); ++m) true_in_ours.SetMeasured(f, m, s * r * At(true_head, f, m) + t, 0, 0);
-    }
-    const Eigen::MatrixXd reference = FitParametersToBeads(model, true_in_ours);
+    const auto reference_in_gauge = [&](const std::vector<double>& weights) {
+      double s;
+      Eigen::Matrix3d r;
+      Eigen::Vector3d t;
+      FitWeightedSimilarity(true_mean, our_mean, weights, &s, &r, &t);
+      MarkerSet true_in_ours = MakeMarkerSet(model.bead_ids, filled.positions.time_base(), n);
+      for (int64_t f = 0; f < n; ++f) {
+        for (int m = 0; m < model.num_beads(); ++m) true_in_ours.SetMeasured(f, m, s * r * At(true_head, f, m) + t, 0, 0);
+      }
+      return FitParametersToBeads(model, true_in_ours);
+    };
+    const Eigen::MatrixXd reference = reference_in_gauge(bead_weight);
 
     std::printf("model-based tracking on %s: %lld frames, %zu cameras, %d beads, %d parameters, from frame %lld\n",
                 session_dir.c_str(), static_cast<long long>(n), cameras.size(), model.num_beads(), k,
@@ -155,7 +168,7 @@ int main(int argc, char** argv) {
     double worst = 0.0, worst_base = 0.0;
     std::string offsets;  // ours: the mean error and the RMSE about it, per parameter
     for (int p = 0; p < k; ++p) {
-      double sum = 0, sum_base = 0, sum_error = 0;
+      double sum = 0, sum_base = 0, sum_error = 0, sum_base_error = 0;
       int64_t count = 0;
       Eigen::VectorXd ours(fitted), base(fitted), gen(fitted);
       const std::optional<int> g = true_params.FindChannel(model.pca.names[p]);
@@ -165,6 +178,7 @@ int main(int argc, char** argv) {
         sum += std::pow(tracked[f].params[p] - reference(f, p), 2);
         sum_error += tracked[f].params[p] - reference(f, p);
         sum_base += std::pow(baseline(f, p) - reference(f, p), 2);
+        sum_base_error += baseline(f, p) - reference(f, p);
         ours[i] = tracked[f].params[p];
         base[i] = baseline(f, p);
         gen[i] = g ? true_params.value(f, *g) : 0.0;
@@ -176,8 +190,8 @@ int main(int argc, char** argv) {
       worst = std::max(worst, e), worst_base = std::max(worst_base, eb);
       const double mean = sum_error / count;
       char part[96];
-      std::snprintf(part, sizeof(part), " %s %+.2f / %.2f;", model.pca.names[p].c_str(), 100.0 * mean / range,
-                    100.0 * std::sqrt(std::max(0.0, sum / count - mean * mean)) / range);
+      std::snprintf(part, sizeof(part), " %s %+.2f / %.2f (3-D %+.2f);", model.pca.names[p].c_str(), 100.0 * mean / range,
+                    100.0 * std::sqrt(std::max(0.0, sum / count - mean * mean)) / range, 100.0 * sum_base_error / count / range);
       offsets += part;
       std::printf("  %-14s %10.3f %13.2f%% %13.2f%% %9.1f%% %10.3f %8.3f\n", model.pca.names[p].c_str(), range, eb, e,
                   3.0, g ? std::abs(Correlation(base, gen)) : NAN, g ? std::abs(Correlation(ours, gen)) : NAN);
@@ -188,6 +202,29 @@ int main(int argc, char** argv) {
     // (the per-bead biases of the mean shape it was learnt from), the rest
     // how the error moves.
     std::printf("  ours (2-D), its mean error / RMSE about it [%% of range]:%s\n", offsets.c_str());
+    {
+      // The same with every bead weighing alike in the alignment (before):
+      // the mean errors are mostly where the alignment puts the truth.
+      const Eigen::MatrixXd plain = reference_in_gauge(std::vector<double>(model.num_beads(), 1.0));
+      std::string line;
+      double worst_plain = 0.0;
+      for (int p = 0; p < k; ++p) {
+        double sum = 0, mean = 0;
+        int64_t count = 0;
+        for (int64_t f = 0; f < n; ++f) {
+          if (!tracked[f].fitted || !baseline.row(f).allFinite()) continue;
+          sum += std::pow(tracked[f].params[p] - plain(f, p), 2), mean += tracked[f].params[p] - plain(f, p), ++count;
+        }
+        const double range = plain.col(p).maxCoeff() - plain.col(p).minCoeff();
+        const double e = 100.0 * std::sqrt(sum / count) / range;
+        worst_plain = std::max(worst_plain, e);
+        char part[96];
+        std::snprintf(part, sizeof(part), " %s %.2f (%+.2f);", model.pca.names[p].c_str(), e, 100.0 * mean / count / range);
+        line += part;
+      }
+      std::printf("  the truth aligned with every bead alike instead: ours [%% of range] (mean error):%s worst %.2f%%\n",
+                  line.c_str(), worst_plain);
+    }
 
     // Against the generator's parameters: one affine map from the model's
     // parameters to the generator's, fitted on the reference (the model of

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <numeric>
 
 #include "capture/calibration_io.h"
 #include "capture/detection_io.h"
@@ -165,8 +166,19 @@ void RunPca(const CommonOptions& options, const PcaFlags& flags) {
   for (int k = 0; k < model.num_parameters(); ++k) {
     summary += StrCat(k ? ", " : "", model.pca.names[k], " ", Fixed(100 * model.pca.variance_explained[k], 1), " %");
   }
+  // The beads the model trusts least (ArticulatoryModel::bead_weight): a
+  // user may want to look at how they were measured.
+  std::vector<int> order(static_cast<size_t>(model.num_beads()));
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return model.BeadWeight(a) < model.BeadWeight(b); });
+  std::string least;
+  for (size_t i = 0; i < std::min<size_t>(3, order.size()) && model.BeadWeight(order[i]) < 0.25; ++i) {
+    least += StrCat(i ? ", " : "", model.bead_ids[static_cast<size_t>(order[i])], " ", Fixed(model.BeadWeight(order[i]), 2));
+  }
   Say(options, StrCat("pca: ", model.num_parameters(), " parameters from ", model.training_frames, " frames (",
-                      summary, ")", model.mesh ? ", with the fitted mesh" : "", " -> ", (out / "model.json").string()));
+                      summary, ")", model.mesh ? ", with the fitted mesh" : "",
+                      least.empty() ? "" : StrCat("; beads weighing least ", least), " -> ",
+                      (out / "model.json").string()));
 }
 
 void RunAnalyze(const CommonOptions& options, const AnalyzeFlags& flags) {

@@ -1,6 +1,7 @@
 #include "core/point_alignment.h"
 
 #include <Eigen/Geometry>
+#include <Eigen/SVD>
 #include <cmath>
 
 #include "core/error.h"
@@ -38,6 +39,43 @@ void FitSimilarity(const std::vector<Eigen::Vector3d>& src, const std::vector<Ei
   *scale = s;
   *rotation = sr / s;
   *translation = t->topRightCorner<3, 1>();
+}
+
+void FitWeightedSimilarity(const std::vector<Eigen::Vector3d>& src, const std::vector<Eigen::Vector3d>& dst,
+                           const std::vector<double>& weights, double* scale, Eigen::Matrix3d* rotation,
+                           Eigen::Vector3d* translation, bool with_scale) {
+  FACEWORK_CHECK_EQ(src.size(), dst.size());
+  FACEWORK_CHECK_EQ(src.size(), weights.size());
+  *scale = 1.0;
+  *rotation = Eigen::Matrix3d::Identity();
+  *translation = Eigen::Vector3d::Zero();
+  double total = 0.0;
+  Eigen::Vector3d mean_src = Eigen::Vector3d::Zero(), mean_dst = Eigen::Vector3d::Zero();
+  for (size_t i = 0; i < src.size(); ++i) {
+    FACEWORK_CHECK(weights[i] >= 0.0);
+    total += weights[i];
+    mean_src += weights[i] * src[i];
+    mean_dst += weights[i] * dst[i];
+  }
+  if (src.size() < 3 || !(total > 0.0)) return;
+  mean_src /= total;
+  mean_dst /= total;
+  Eigen::Matrix3d cross = Eigen::Matrix3d::Zero();
+  double spread = 0.0;
+  for (size_t i = 0; i < src.size(); ++i) {
+    cross += weights[i] * (dst[i] - mean_dst) * (src[i] - mean_src).transpose();
+    spread += weights[i] * (src[i] - mean_src).squaredNorm();
+  }
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(cross / total, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  if (svd.rank() < 2 || !(spread > 0.0)) return;
+  Eigen::Vector3d sign = Eigen::Vector3d::Ones();
+  if ((svd.matrixU() * svd.matrixV().transpose()).determinant() < 0) sign.z() = -1.0;
+  const Eigen::Matrix3d r = svd.matrixU() * sign.asDiagonal() * svd.matrixV().transpose();
+  const double s = with_scale ? svd.singularValues().dot(sign) / (spread / total) : 1.0;
+  if (!r.allFinite() || !(s > 0) || !std::isfinite(s)) return;
+  *scale = s;
+  *rotation = r;
+  *translation = mean_dst - s * r * mean_src;
 }
 
 std::optional<Rigid3d> FitRigid(const std::vector<Eigen::Vector3d>& src, const std::vector<Eigen::Vector3d>& dst) {

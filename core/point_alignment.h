@@ -18,6 +18,14 @@ namespace facework {
 void FitSimilarity(const std::vector<Eigen::Vector3d>& src, const std::vector<Eigen::Vector3d>& dst, double* scale,
                    Eigen::Matrix3d* rotation, Eigen::Vector3d* translation, bool with_scale = true);
 
+// The same with a weight per pair (>= 0, not all 0): minimises
+// sum_i w_i |s R src_i + t - dst_i|^2 (Umeyama's closed form on the weighted
+// centroids and cross-covariance). Unit weights give FitSimilarity's result.
+// Degenerate input gives the identity with scale 1, as above.
+void FitWeightedSimilarity(const std::vector<Eigen::Vector3d>& src, const std::vector<Eigen::Vector3d>& dst,
+                           const std::vector<double>& weights, double* scale, Eigen::Matrix3d* rotation,
+                           Eigen::Vector3d* translation, bool with_scale = true);
+
 // The rigid motion dst ~ R src + t, or nullopt with fewer than 3 pairs or a
 // non-finite result.
 std::optional<Rigid3d> FitRigid(const std::vector<Eigen::Vector3d>& src, const std::vector<Eigen::Vector3d>& dst);

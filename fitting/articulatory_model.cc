@@ -18,6 +18,43 @@ namespace {
 
 constexpr const char* kFormatTag = "facework-articulatory-model";
 
+// No bead weighs less (a residual 1000 times the typical one).
+constexpr double kMinBeadWeight = 1e-6;
+
+// Each row of `data` (frames x 3M) fitted by weighted least squares: the
+// parameters minimising sum_m w_m |x_m - mean_m - L_m^T a|^2.
+Eigen::MatrixXd WeightedParameters(const GuidedPcaModel& pca, const Eigen::VectorXd& weight,
+                                   const Eigen::MatrixXd& data) {
+  const Eigen::Index m = weight.size();
+  Eigen::VectorXd w3(3 * m);
+  for (Eigen::Index b = 0; b < m; ++b) w3.segment<3>(3 * b).setConstant(weight[b]);
+  const Eigen::MatrixXd lw = pca.loadings * w3.asDiagonal();  // K x 3M
+  const Eigen::LDLT<Eigen::MatrixXd> normal(lw * pca.loadings.transpose());
+  const Eigen::MatrixXd centred = data.rowwise() - pca.mean.transpose();
+  return normal.solve(lw * centred.transpose()).transpose();
+}
+
+// The weights of ArticulatoryModel::bead_weight from the residuals of the
+// unweighted fit of each training frame.
+Eigen::VectorXd BeadWeights(const GuidedPcaModel& pca, const Eigen::MatrixXd& data) {
+  const Eigen::Index m = data.cols() / 3;
+  const Eigen::MatrixXd a = WeightedParameters(pca, Eigen::VectorXd::Ones(m), data);
+  const Eigen::MatrixXd residual = (data.rowwise() - pca.mean.transpose()) - a * pca.loadings;
+  Eigen::VectorXd rms(m);
+  for (Eigen::Index b = 0; b < m; ++b) {
+    rms[b] = std::sqrt(residual.middleCols<3>(3 * b).squaredNorm() / (3.0 * static_cast<double>(data.rows())));
+  }
+  std::vector<double> sorted(rms.data(), rms.data() + m);
+  std::nth_element(sorted.begin(), sorted.begin() + m / 2, sorted.end());
+  const double typical = sorted[static_cast<size_t>(m / 2)];
+  Eigen::VectorXd weight = Eigen::VectorXd::Ones(m);
+  if (!(typical > 0.0)) return weight;  // the model explains most beads exactly
+  for (Eigen::Index b = 0; b < m; ++b) {
+    if (rms[b] > typical) weight[b] = std::max(std::pow(typical / rms[b], 2), kMinBeadWeight);
+  }
+  return weight;
+}
+
 nlohmann::json ToJson(const Eigen::VectorXd& v) {
   nlohmann::json a = nlohmann::json::array();
   for (Eigen::Index i = 0; i < v.size(); ++i) a.push_back(v[i]);
@@ -67,6 +104,10 @@ void ArticulatoryModel::Check() const {
   FACEWORK_CHECK_EQ(pca.loadings.rows(), static_cast<Eigen::Index>(pca.names.size()));
   FACEWORK_CHECK_EQ(parameter_min.size(), pca.loadings.rows());
   FACEWORK_CHECK_EQ(parameter_max.size(), pca.loadings.rows());
+  if (bead_weight.size() != 0) {
+    FACEWORK_CHECK_EQ(bead_weight.size(), static_cast<Eigen::Index>(bead_ids.size()));
+    FACEWORK_CHECK((bead_weight.array() > 0.0).all() && (bead_weight.array() <= 1.0).all());
+  }
   if (mesh) {
     FACEWORK_CHECK_EQ(mesh->loadings.size(), pca.names.size());
     for (const Eigen::MatrixXd& l : mesh->loadings) FACEWORK_CHECK_EQ(l.rows(), mesh->mean.rows());
@@ -107,7 +148,8 @@ ArticulatoryModel LearnArticulatoryModel(const MarkerSet& beads, const std::vect
   model.bead_ids = beads.labels;
   model.pca = FitGuidedPca(data, recipe, classes);
   model.training_frames = static_cast<int64_t>(frames.size());
-  const Eigen::MatrixXd a = GuidedPcaParameters(model.pca, data);
+  model.bead_weight = BeadWeights(model.pca, data);
+  Eigen::MatrixXd a = WeightedParameters(model.pca, model.bead_weight, data);
   model.parameter_min = a.colwise().minCoeff().transpose();
   model.parameter_max = a.colwise().maxCoeff().transpose();
   model.Check();
@@ -187,8 +229,9 @@ Eigen::MatrixXd FitParametersToBeads(const ArticulatoryModel& model, const Marke
     for (int m = 0; m < beads.num_markers(); ++m) {
       if (!beads.IsValid(f, m)) continue;
       const Eigen::MatrixXd l = model.pca.loadings.middleCols<3>(3 * m);  // K x 3
-      ata += l * l.transpose();
-      atb += l * (beads.Position(f, m) - model.pca.mean.segment<3>(3 * m));
+      const double w = model.BeadWeight(m);
+      ata += w * l * l.transpose();
+      atb += w * l * (beads.Position(f, m) - model.pca.mean.segment<3>(3 * m));
       ++used;
     }
     if (used < k + 1) {
@@ -202,7 +245,7 @@ Eigen::MatrixXd FitParametersToBeads(const ArticulatoryModel& model, const Marke
 
 void WriteArticulatoryModel(const ArticulatoryModel& model, const fs::path& path) {
   model.Check();
-  nlohmann::json j = {{"format", kFormatTag}, {"format_version", 1}, {"training_frames", model.training_frames}};
+  nlohmann::json j = {{"format", kFormatTag}, {"format_version", 2}, {"training_frames", model.training_frames}};
   j["beads"] = model.bead_ids;
   j["parameters"] = nlohmann::json::array();
   for (int k = 0; k < model.num_parameters(); ++k) {
@@ -214,6 +257,7 @@ void WriteArticulatoryModel(const ArticulatoryModel& model, const fs::path& path
   j["mean"] = ToJson(model.pca.mean);
   j["loadings"] = nlohmann::json::array();
   for (int k = 0; k < model.num_parameters(); ++k) j["loadings"].push_back(ToJson(model.pca.loadings.row(k)));
+  if (model.bead_weight.size() != 0) j["bead_weights"] = ToJson(model.bead_weight);
   if (model.mesh) {
     nlohmann::json mesh;
     mesh["triangles"] = nlohmann::json::array();
@@ -234,11 +278,11 @@ ArticulatoryModel ReadArticulatoryModel(const fs::path& path) {
   const nlohmann::json doc = JsonValue::ParseFile(path);
   const JsonValue root(doc, path.string(), "");
   root.ExpectOnlyKeys({"format", "format_version", "training_frames", "beads", "parameters", "mean", "loadings",
-                       "mesh"});
+                       "bead_weights", "mesh"});
   if (root.Member("format").String() != kFormatTag) {
     root.Member("format").Fail(StrCat("expected \"", kFormatTag, "\", got ", root.Member("format").Got()));
   }
-  root.Member("format_version").IntegerInRange(1, 1);
+  const int64_t version = root.Member("format_version").IntegerInRange(1, 2);
   ArticulatoryModel model;
   model.training_frames = root.Member("training_frames").IntegerInRange(0, std::numeric_limits<int64_t>::max());
   const JsonValue beads = root.Member("beads");
@@ -263,6 +307,15 @@ ArticulatoryModel ReadArticulatoryModel(const fs::path& path) {
   model.pca.loadings.resize(static_cast<Eigen::Index>(k), m3);
   for (size_t i = 0; i < k; ++i) {
     model.pca.loadings.row(static_cast<Eigen::Index>(i)) = ReadVector(loadings.Element(i), m3).transpose();
+  }
+  if (const auto weights = root.FindMember("bead_weights")) {
+    if (version < 2) weights->Fail("expected no bead weights in a version 1 model");
+    model.bead_weight = ReadVector(*weights, m3 / 3);
+    for (Eigen::Index b = 0; b < model.bead_weight.size(); ++b) {
+      if (!(model.bead_weight[b] > 0.0 && model.bead_weight[b] <= 1.0)) {
+        weights->Element(static_cast<size_t>(b)).Fail("expected a weight in (0, 1]");
+      }
+    }
   }
   if (const auto mesh = root.FindMember("mesh")) {
     mesh->ExpectOnlyKeys({"triangles", "mean", "loadings"});

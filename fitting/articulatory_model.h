@@ -36,9 +36,19 @@ struct ArticulatoryModel {
   Eigen::VectorXd parameter_min;      // K, over the training frames
   Eigen::VectorXd parameter_max;
   int64_t training_frames = 0;
+  // Each bead's weight in the fits of parameters to beads
+  // (FitParametersToBeads, model-based tracking), in (0, 1]; M values, or
+  // empty for all 1. LearnArticulatoryModel sets w_m = min(1, s / s_m)^2,
+  // s_m the RMS per axis of what the model leaves unexplained of bead m over
+  // its training frames and s the median of s_m over the beads: a noise
+  // variance per bead as in factor analysis, floored at the typical bead's.
+  // A bead that is measured or modelled badly (one that every camera sees
+  // partly hidden, at the mouth opening) then pulls the parameters less.
+  Eigen::VectorXd bead_weight;
   std::optional<MeshModel> mesh;
 
   int num_beads() const { return static_cast<int>(bead_ids.size()); }
+  double BeadWeight(int m) const { return bead_weight.size() == 0 ? 1.0 : bead_weight[m]; }
   int num_parameters() const { return static_cast<int>(pca.names.size()); }
   // Bead m's position in the head frame [m] at the given parameters.
   Eigen::Vector3d BeadAt(int m, const Eigen::VectorXd& params) const;
@@ -54,7 +64,9 @@ struct ArticulatoryModel {
 Eigen::MatrixXd CompleteFrames(const MarkerSet& beads_in_head, std::vector<int64_t>* frames);
 
 // Learns the model from the beads in the head frame: FitGuidedPca on the
-// complete frames, the parameters' range from their least-squares values.
+// complete frames, the bead weights from the residuals of its unweighted
+// least-squares parameters there, the parameters' range from the weighted
+// ones (FitParametersToBeads).
 // frame_class (one per frame of the set, may be empty) serves recipes that
 // select frames by phone class. An Error if fewer complete frames than
 // 2 (K + 1) remain, or from FitGuidedPca (naming the step).
@@ -82,13 +94,15 @@ std::vector<int> ParameterColumns(const ArticulatoryModel& model, const std::vec
 double BeadDistanceRms(const ArticulatoryModel& model, const Eigen::MatrixXd& a, const Eigen::MatrixXd& b);
 
 // Per-frame parameters by least squares on the measured and filled beads of
-// each frame (frames with fewer than K + 1 beads get NaN): the baseline of
-// model-based tracking, from triangulated beads.
+// each frame, each bead weighted by model.BeadWeight (frames with fewer than
+// K + 1 beads get NaN): the baseline of model-based tracking, from
+// triangulated beads.
 Eigen::MatrixXd FitParametersToBeads(const ArticulatoryModel& model, const MarkerSet& beads_in_head);
 
-// JSON: {"format": "facework-articulatory-model", "format_version": 1,
+// JSON: {"format": "facework-articulatory-model", "format_version": 2,
 // "beads": [...], "parameters": [{"name", "variance_explained", "min", "max"}],
 // "mean": [3M], "loadings": [[3M] per parameter], "training_frames",
+// optionally "bead_weights": [M] (version 2; version 1 files have none),
 // optionally "mesh": {"triangles": [[a, b, c]...], "mean": [3V],
 // "loadings": [[3V] per parameter]}}. Written atomically; the reader's
 // errors name the file and the JSON pointer.

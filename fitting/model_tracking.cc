@@ -129,7 +129,8 @@ double ModelTracker::Solve(const std::vector<Observation>& observations, Rigid3d
   for (const Observation& o : observations) {
     problem.AddResidualBlock(new BeadProjectionError(cameras_[static_cast<size_t>(o.camera)],
                                                      rotated_mean[static_cast<size_t>(o.bead)],
-                                                     rotated_loading[static_cast<size_t>(o.bead)], o.px),
+                                                     rotated_loading[static_cast<size_t>(o.bead)], o.px,
+                                                     std::sqrt(model_.BeadWeight(o.bead))),
                              &huber, pose, a.data());
   }
   problem.AddResidualBlock(new TemporalPrior(previous_pose_.translation, previous_params_, options_.sigma_rotation_rad,

@@ -63,8 +63,9 @@ struct ModelFrame {
 // Fits the head pose and the articulatory parameters of one frame after the
 // other directly to the 2-D detections of all cameras (Ceres, Levenberg-
 // Marquardt, dense normal equations: the unknowns are 6 + K), minimising
-//   sum_obs huber(|Project(camera, world_from_head * model(a)) - detection|^2)
+//   sum_obs huber(w_bead |Project(camera, world_from_head * model(a)) - detection|^2)
 //   + |temporal prior|^2,
+// w_bead the model's bead weight (ArticulatoryModel::bead_weight),
 // the detections associated to model beads by proximity to the predicted
 // projections (constant velocity on the parameters and translation) and by
 // colour. Beads that are hidden or unmatched simply contribute nothing, so a

@@ -15,7 +15,9 @@ namespace facework {
 // analysis-by-synthesis tracking:
 //   y = mean_b + L_b^T a                (the bead in the head frame, model)
 //   x = Exp(delta) * (R0 * y) + t       (world; R0 the frame's base rotation)
-//   r = Project(camera, x) - observed
+//   r = w (Project(camera, x) - observed)
+// w is the bead's weight's square root (ArticulatoryModel::bead_weight), so
+// that the squared residual carries the weight.
 // Parameter blocks: pose = (delta [rad, angle-axis], t [m]) and the K
 // articulatory parameters a. Jacobians are exact: Jets of dimension 9 over
 // (delta, t, R0 y) give d r / d pose and d r / d(R0 y), which the chain rule
@@ -25,8 +27,13 @@ namespace facework {
 class BeadProjectionError : public ceres::CostFunction {
  public:
   BeadProjectionError(const Camera& camera, const Eigen::Vector3d& rotated_mean,
-                      const Eigen::Matrix<double, 3, Eigen::Dynamic>& rotated_loading, const Eigen::Vector2d& observed_px)
-      : camera_(camera), rotated_mean_(rotated_mean), rotated_loading_(rotated_loading), observed_px_(observed_px) {
+                      const Eigen::Matrix<double, 3, Eigen::Dynamic>& rotated_loading, const Eigen::Vector2d& observed_px,
+                      double scale = 1.0)
+      : camera_(camera),
+        rotated_mean_(rotated_mean),
+        rotated_loading_(rotated_loading),
+        observed_px_(observed_px),
+        scale_(scale) {
     set_num_residuals(2);
     mutable_parameter_block_sizes()->push_back(6);
     mutable_parameter_block_sizes()->push_back(static_cast<int32_t>(rotated_loading.cols()));
@@ -57,17 +64,17 @@ class BeadProjectionError : public ceres::CostFunction {
     for (int i = 0; i < CameraIntrinsics::kNumParams; ++i) params[i] = Jet(camera_.intrinsics.params[i]);
     Jet pixel[2];
     if (!ProjectCameraPoint(params, xc, pixel)) return false;
-    residuals[0] = pixel[0].a - observed_px_.x();
-    residuals[1] = pixel[1].a - observed_px_.y();
+    residuals[0] = scale_ * (pixel[0].a - observed_px_.x());
+    residuals[1] = scale_ * (pixel[1].a - observed_px_.y());
     if (jacobians == nullptr) return true;
     if (jacobians[0] != nullptr) {
       for (int r = 0; r < 2; ++r) {
-        for (int j = 0; j < 6; ++j) jacobians[0][6 * r + j] = pixel[r].v[j];
+        for (int j = 0; j < 6; ++j) jacobians[0][6 * r + j] = scale_ * pixel[r].v[j];
       }
     }
     if (jacobians[1] != nullptr) {
       for (int r = 0; r < 2; ++r) {
-        const Eigen::RowVector3d dz = pixel[r].v.segment<3>(6).transpose();
+        const Eigen::RowVector3d dz = scale_ * pixel[r].v.segment<3>(6).transpose();
         Eigen::Map<Eigen::RowVectorXd>(jacobians[1] + r * k, k) = dz * rotated_loading_;
       }
     }
@@ -79,6 +86,7 @@ class BeadProjectionError : public ceres::CostFunction {
   const Eigen::Vector3d rotated_mean_;
   const Eigen::Matrix<double, 3, Eigen::Dynamic>& rotated_loading_;
   const Eigen::Vector2d observed_px_;
+  const double scale_;
   double camera_from_world_r_[9];
   double camera_from_world_t_[3];
 };

@@ -66,6 +66,41 @@ TEST(ArticulatoryModelTest, LearnsAndReconstructs) {
   EXPECT_EQ(model.ParameterIndex("smile"), -1);
 }
 
+// A bead measured 100 times worse than the others (every camera sees it
+// partly hidden, say) gets a low weight, and the parameters then follow the
+// other beads: with the weight ignored its error moves them.
+TEST(ArticulatoryModelTest, ABadlyMeasuredBeadWeighsLess) {
+  Eigen::MatrixXd truth;
+  MarkerSet beads = MakeBeads(300, &truth);
+  Rng rng(4);
+  for (int64_t f = 0; f < beads.num_frames(); ++f) {
+    const Eigen::Vector3d noise(rng.Normal(), rng.Normal(), rng.Normal());
+    beads.SetMeasured(f, 5, beads.Position(f, 5) + 1e-4 * noise, 0, 1);
+  }
+  const ArticulatoryModel model = LearnArticulatoryModel(beads, Recipe());
+  ASSERT_EQ(model.bead_weight.size(), 8);
+  EXPECT_LT(model.bead_weight[5], 0.05);
+  for (int b = 0; b < 8; ++b) {
+    if (b != 5) {
+      EXPECT_GT(model.bead_weight[b], 0.2) << "bead " << b;
+    }
+  }
+  EXPECT_EQ(model.bead_weight.maxCoeff(), 1.0);  // the median bead and those below it
+  // The same beads with bead 5 off by 0.5 mm.
+  MarkerSet off = beads;
+  for (int64_t f = 0; f < off.num_frames(); ++f) {
+    off.SetMeasured(f, 5, beads.Position(f, 5) + Eigen::Vector3d(5e-4, 0, 0), 0, 1);
+  }
+  ArticulatoryModel unweighted = model;
+  unweighted.bead_weight.resize(0);
+  const Eigen::MatrixXd clean = FitParametersToBeads(model, beads);
+  const double moved = (FitParametersToBeads(model, off) - clean).cwiseAbs().maxCoeff();
+  const double moved_unweighted =
+      (FitParametersToBeads(unweighted, off) - FitParametersToBeads(unweighted, beads)).cwiseAbs().maxCoeff();
+  EXPECT_LT(moved, 0.05 * moved_unweighted);
+  EXPECT_GT(moved_unweighted, 0.01);
+}
+
 TEST(ArticulatoryModelTest, TooFewCompleteFramesIsAnError) {
   Eigen::MatrixXd truth;
   MarkerSet beads = MakeBeads(5, &truth);
@@ -88,6 +123,7 @@ TEST(ArticulatoryModelTest, FileRoundTripWithMesh) {
   EXPECT_EQ(back.pca.mean, model.pca.mean);
   EXPECT_EQ(back.pca.loadings, model.pca.loadings);
   EXPECT_EQ(back.parameter_max, model.parameter_max);
+  EXPECT_EQ(back.bead_weight, model.bead_weight);
   ASSERT_TRUE(back.mesh.has_value());
   EXPECT_EQ(back.mesh->mean, mesh.mean);
   EXPECT_EQ(back.mesh->loadings[1], mesh.loadings[1]);
@@ -117,6 +153,25 @@ TEST(ArticulatoryModelTest, MalformedFilesNameThePlace) {
     "mean": [0, 0, 0], "loadings": []})",
                "/loadings: expected 1 loadings");
   expect_error("{\"format\": ", "model_bad.json");
+  const std::string one_bead = R"("training_frames": 1, "beads": ["a"],
+    "parameters": [{"name": "p", "variance_explained": 0.5, "min": 0, "max": 1}], "mean": [0, 0, 0],
+    "loadings": [[1, 0, 0]])";
+  expect_error(R"({"format": "facework-articulatory-model", "format_version": 1, "bead_weights": [1], )" + one_bead +
+                   "}",
+               "/bead_weights: expected no bead weights in a version 1 model");
+  expect_error(R"({"format": "facework-articulatory-model", "format_version": 2, "bead_weights": [0], )" + one_bead +
+                   "}",
+               "/bead_weights/0: expected a weight in (0, 1]");
+  expect_error(R"({"format": "facework-articulatory-model", "format_version": 2, "bead_weights": [1, 1], )" +
+                   one_bead + "}",
+               "/bead_weights");
+  expect_error(R"({"format": "facework-articulatory-model", "format_version": 3, )" + one_bead + "}",
+               "/format_version");
+  // A version 1 model (before the weights) reads, every bead weighing 1.
+  std::ofstream(path) << R"({"format": "facework-articulatory-model", "format_version": 1, )" + one_bead + "}";
+  const ArticulatoryModel v1 = ReadArticulatoryModel(path);
+  EXPECT_EQ(v1.bead_weight.size(), 0);
+  EXPECT_EQ(v1.BeadWeight(0), 1.0);
 }
 
 // Beads that are an exact linear function of given parameters: the

@@ -238,38 +238,60 @@ TEST(ModelTrackingTest, RunStartsAtTheFirstUsableFrameOfEachRun) {
   EXPECT_TRUE(RunStarts({}, 20, [](int64_t) { return std::optional<Rigid3d>(); }, params).empty());
 }
 
+// Tracks frames 1-59 where, in every camera, every fifth lower-face bead
+// (detections 0, 5, ..., 25) is found 1.5 px off with the given confidence;
+// returns the worst parameter error, and the last frame's observations.
+double WorstErrorWithBeadsOff(const Scene& s, const ModelTrackingOptions& options, double confidence,
+                              int* observations) {
+  ModelTracker tracker(s.model, s.cameras, s.colour, options);
+  tracker.Reset(PoseAt(0), ParamsAt(0));
+  Rng rng(5);
+  double worst = 0.0;
+  for (int f = 1; f < 60; ++f) {
+    auto found = Detect(s, f, 0.0, 0.0, &rng);
+    for (auto& camera : found) {
+      for (size_t i = 0; i < camera.size() && i < 30; i += 5) {
+        camera[i].centre_px += Eigen::Vector2d(1.5, 0.0);
+        camera[i].confidence = confidence;
+      }
+    }
+    const ModelFrame r = tracker.Track(Pointers(found));
+    EXPECT_TRUE(r.fitted) << "frame " << f;
+    *observations = r.observations;
+    worst = std::max(worst, (r.params - ParamsAt(f)).cwiseAbs().maxCoeff());
+  }
+  return worst;
+}
+
 TEST(ModelTrackingTest, LowConfidenceDetectionsAreLeftOut) {
   const Scene s = MakeScene();
-  const auto track = [&](double min_confidence, int* observations) {
-    ModelTrackingOptions options;
-    options.min_confidence = min_confidence;
-    ModelTracker tracker(s.model, s.cameras, s.colour, options);
-    tracker.Reset(PoseAt(0), ParamsAt(0));
-    Rng rng(5);
-    double worst = 0.0;
-    for (int f = 1; f < 60; ++f) {
-      auto found = Detect(s, f, 0.0, 0.0, &rng);
-      // In every camera, every fifth lower-face bead is found 1.5 px off
-      // with confidence 0.2.
-      for (auto& camera : found) {
-        for (size_t i = 0; i < camera.size() && i < 30; i += 5) {
-          camera[i].centre_px += Eigen::Vector2d(1.5, 0.0);
-          camera[i].confidence = 0.2;
-        }
-      }
-      const ModelFrame r = tracker.Track(Pointers(found));
-      EXPECT_TRUE(r.fitted) << "frame " << f;
-      *observations = r.observations;
-      worst = std::max(worst, (r.params - ParamsAt(f)).cwiseAbs().maxCoeff());
-    }
-    return worst;
-  };
+  ModelTrackingOptions options;
   int kept = 0, all = 0;
-  const double left_out = track(0.3, &kept), used = track(0.0, &all);
+  options.min_confidence = 0.3;
+  const double left_out = WorstErrorWithBeadsOff(s, options, 0.2, &kept);
+  options.min_confidence = 0.0;
+  const double used = WorstErrorWithBeadsOff(s, options, 0.2, &all);
   EXPECT_EQ(kept, 108 - 3 * 6);
   EXPECT_EQ(all, 108);
   EXPECT_LT(left_out, 2e-3);
   EXPECT_GT(used, 5 * left_out);
+}
+
+// Beads the model weighs little (ArticulatoryModel::bead_weight) pull the
+// solution little: the same beads off, at full confidence.
+TEST(ModelTrackingTest, BeadsOfLowWeightPullLess) {
+  const auto track = [&](double weight) {
+    Scene s = MakeScene();
+    s.model.bead_weight = Eigen::VectorXd::Ones(s.model.num_beads());
+    for (int b = 0; b < 30; b += 5) s.model.bead_weight[b] = weight;
+    int observations = 0;
+    const double worst = WorstErrorWithBeadsOff(s, ModelTrackingOptions{}, 1.0, &observations);
+    EXPECT_EQ(observations, 108);
+    return worst;
+  };
+  const double low = track(1e-4), full = track(1.0);
+  EXPECT_LT(low, 2e-3);
+  EXPECT_GT(full, 5 * low);
 }
 
 TEST(ModelTrackingTest, RejectsBadOptions) {
