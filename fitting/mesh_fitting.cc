@@ -233,12 +233,36 @@ MeshFit FitMeshToBeads(const TriangleMesh& generic, const std::vector<Eigen::Vec
   for (int i = 0; i < options.subdivisions; ++i) fit.mesh = SubdivideMidpoint(fit.mesh);
   for (Eigen::Vector3d& v : fit.mesh.vertices) v = fit.scale * fit.rotation * v + fit.translation;
 
-  // 2. Attachments, and the similarity-only residuals (the baseline).
+  // 2. Attachments, and the similarity-only residuals (the baseline). A
+  // bead whose nearest surface point is on the mesh's border lies beyond
+  // it: attached there it would drag the border out into a fold.
+  std::set<std::pair<int, int>> border_edges;
+  std::set<int> border_vertices;
+  for (const std::vector<int>& loop : fit.mesh.BoundaryLoops()) {
+    for (size_t i = 0; i < loop.size(); ++i) {
+      const int a = loop[i], b = loop[(i + 1) % loop.size()];
+      border_edges.insert({std::min(a, b), std::max(a, b)});
+      border_vertices.insert(a);
+    }
+  }
+  const auto on_border = [&](const TriangleMesh& mesh, const SurfacePoint& p) {
+    const auto& t = mesh.triangles[static_cast<size_t>(p.triangle)];
+    for (int i = 0; i < 3; ++i) {
+      if (p.barycentric[i] != 0.0) continue;
+      const int a = t[(i + 1) % 3], b = t[(i + 2) % 3];
+      if (border_edges.count({std::min(a, b), std::max(a, b)})) return true;
+      // At a vertex (two coordinates zero): the one with coordinate 1.
+      for (int j = 0; j < 3; ++j) {
+        if (p.barycentric[j] == 1.0 && border_vertices.count(t[j])) return true;
+      }
+    }
+    return false;
+  };
   const auto attach = [&](const TriangleMesh& mesh) {
     std::vector<BeadAttachment> out(beads.size());
     for (int b : given) {
       const SurfacePoint p = ClosestSurfacePoint(mesh, beads[b]);
-      if (std::abs(p.distance - options.bead_radius_m) <= options.max_attachment_m) {
+      if (std::abs(p.distance - options.bead_radius_m) <= options.max_attachment_m && !on_border(mesh, p)) {
         out[static_cast<size_t>(b)] = {p.triangle, p.barycentric};
       }
     }

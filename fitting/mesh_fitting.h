@@ -29,7 +29,8 @@ struct MeshFitOptions {
   // Bead centres sit this far out of the skin along the surface normal [m].
   double bead_radius_m = 0.0015;
   // Beads farther than this from the similarity-aligned surface are not
-  // attached (e.g. throat beads below a face-only mesh) [m].
+  // attached, nor those whose nearest point of it is on the mesh's border
+  // (e.g. throat beads below a face-only mesh) [m].
   double max_attachment_m = 0.008;
   // Robust loss scale of the bead residuals [m].
   double huber_m = 0.003;

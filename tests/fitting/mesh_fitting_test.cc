@@ -143,6 +143,33 @@ TEST(MeshFittingTest, SimilarityAndDeformationReachTheBeads) {
   EXPECT_TRUE(std::isnan(back.residual_m.back()));
 }
 
+// A bead beyond the mesh's border (a throat bead below a face-only mesh)
+// within max_attachment_m of it is not attached: at the border it would drag
+// the edge out into a fold.
+TEST(MeshFittingTest, ABeadBeyondTheBorderIsNotAttached) {
+  const TriangleMesh generic = Patch(12);
+  const double s = 0.1;
+  const auto speaker = [&](const Eigen::Vector3d& v) { return Eigen::Vector3d(s * v); };
+  TriangleMesh truth = generic;
+  for (Eigen::Vector3d& v : truth.vertices) v = speaker(v);
+  const MeshFitOptions options;
+  std::vector<Eigen::Vector3d> beads;
+  Rng rng(5);
+  for (int b = 0; b < 40; ++b) {
+    const int tri = static_cast<int>(rng.Uniform() * truth.num_triangles());
+    beads.push_back(truth.PointAt(tri, Eigen::Vector3d::Constant(1.0 / 3)) +
+                    options.bead_radius_m * truth.TriangleNormal(tri));
+  }
+  // 3 mm below the middle of the lower border (vertex 6 of row 0).
+  const Eigen::Vector3d border = truth.vertices[6];
+  beads.push_back(border + Eigen::Vector3d(0, -0.003, 0));
+  const MeshFit fit = FitMeshToBeads(generic, beads, options);
+  EXPECT_EQ(fit.attachments.back().triangle, -1);
+  EXPECT_TRUE(std::isnan(fit.residual_m.back()));
+  for (size_t b = 0; b + 1 < beads.size(); ++b) EXPECT_GE(fit.attachments[b].triangle, 0) << b;
+  EXPECT_LT(fit.max_laplacian_m, 0.0005);
+}
+
 TEST(MeshFittingTest, BadInput) {
   const TriangleMesh generic = Patch(4);
   EXPECT_THROW(FitMeshToBeads(generic, {{0, 0, 0}, {0, 0, 0.1}}, MeshFitOptions{}), Error);  // too few beads
