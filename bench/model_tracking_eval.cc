@@ -72,7 +72,8 @@ int main(int argc, char** argv) {
   // weights), for the comparison.
   const bool bead_weights = std::find(argv + 1, argv + argc, std::string("--no-bead-weights")) == argv + argc;
   if (session_dir.empty()) {
-    std::fprintf(stderr, "usage: bench_model_tracking_eval --session DIR [--no-bead-weights] (after `facework run DIR`)\n");
+    std::fprintf(stderr,
+                 "usage: bench_model_tracking_eval --session DIR [--no-bead-weights] (after `facework run DIR`)\n");
     return 2;
   }
   try {
@@ -150,7 +151,9 @@ int main(int argc, char** argv) {
       FitWeightedSimilarity(true_mean, our_mean, weights, &s, &r, &t);
       MarkerSet true_in_ours = MakeMarkerSet(model.bead_ids, filled.positions.time_base(), n);
       for (int64_t f = 0; f < n; ++f) {
-        for (int m = 0; m < model.num_beads(); ++m) true_in_ours.SetMeasured(f, m, s * r * At(true_head, f, m) + t, 0, 0);
+        for (int m = 0; m < model.num_beads(); ++m) {
+          true_in_ours.SetMeasured(f, m, s * r * At(true_head, f, m) + t, 0, 0);
+        }
       }
       return FitParametersToBeads(model, true_in_ours);
     };
@@ -190,8 +193,9 @@ int main(int argc, char** argv) {
       worst = std::max(worst, e), worst_base = std::max(worst_base, eb);
       const double mean = sum_error / count;
       char part[96];
-      std::snprintf(part, sizeof(part), " %s %+.2f / %.2f (3-D %+.2f);", model.pca.names[p].c_str(), 100.0 * mean / range,
-                    100.0 * std::sqrt(std::max(0.0, sum / count - mean * mean)) / range, 100.0 * sum_base_error / count / range);
+      std::snprintf(part, sizeof(part), " %s %+.2f / %.2f (3-D %+.2f);", model.pca.names[p].c_str(),
+                    100.0 * mean / range, 100.0 * std::sqrt(std::max(0.0, sum / count - mean * mean)) / range,
+                    100.0 * sum_base_error / count / range);
       offsets += part;
       std::printf("  %-14s %10.3f %13.2f%% %13.2f%% %9.1f%% %10.3f %8.3f\n", model.pca.names[p].c_str(), range, eb, e,
                   3.0, g ? std::abs(Correlation(base, gen)) : NAN, g ? std::abs(Correlation(ours, gen)) : NAN);
@@ -219,10 +223,12 @@ int main(int argc, char** argv) {
         const double e = 100.0 * std::sqrt(sum / count) / range;
         worst_plain = std::max(worst_plain, e);
         char part[96];
-        std::snprintf(part, sizeof(part), " %s %.2f (%+.2f);", model.pca.names[p].c_str(), e, 100.0 * mean / count / range);
+        std::snprintf(part, sizeof(part), " %s %.2f (%+.2f);", model.pca.names[p].c_str(), e,
+                      100.0 * mean / count / range);
         line += part;
       }
-      std::printf("  the truth aligned with every bead alike instead: ours [%% of range] (mean error):%s worst %.2f%%\n",
+      std::printf("  the truth aligned with every bead alike instead: ours [%% of range] (mean error):%s "
+                  "worst %.2f%%\n",
                   line.c_str(), worst_plain);
     }
 

@@ -173,7 +173,8 @@ void RunPca(const CommonOptions& options, const PcaFlags& flags) {
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return model.BeadWeight(a) < model.BeadWeight(b); });
   std::string least;
   for (size_t i = 0; i < std::min<size_t>(3, order.size()) && model.BeadWeight(order[i]) < 0.25; ++i) {
-    least += StrCat(i ? ", " : "", model.bead_ids[static_cast<size_t>(order[i])], " ", Fixed(model.BeadWeight(order[i]), 2));
+    const int m = order[i];
+    least += StrCat(i ? ", " : "", model.bead_ids[static_cast<size_t>(m)], " ", Fixed(model.BeadWeight(m), 2));
   }
   Say(options, StrCat("pca: ", model.num_parameters(), " parameters from ", model.training_frames, " frames (",
                       summary, ")", model.mesh ? ", with the fitted mesh" : "",

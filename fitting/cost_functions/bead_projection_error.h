@@ -27,8 +27,8 @@ namespace facework {
 class BeadProjectionError : public ceres::CostFunction {
  public:
   BeadProjectionError(const Camera& camera, const Eigen::Vector3d& rotated_mean,
-                      const Eigen::Matrix<double, 3, Eigen::Dynamic>& rotated_loading, const Eigen::Vector2d& observed_px,
-                      double scale = 1.0)
+                      const Eigen::Matrix<double, 3, Eigen::Dynamic>& rotated_loading,
+                      const Eigen::Vector2d& observed_px, double scale = 1.0)
       : camera_(camera),
         rotated_mean_(rotated_mean),
         rotated_loading_(rotated_loading),

@@ -34,6 +34,18 @@ TriangleMesh Patch(int n) {
   return m;
 }
 
+// n beads at the centres of random triangles of a mesh, one radius out.
+std::vector<Eigen::Vector3d> BeadsOn(const TriangleMesh& mesh, int n, uint64_t seed, const MeshFitOptions& options) {
+  std::vector<Eigen::Vector3d> beads;
+  Rng rng(seed);
+  for (int b = 0; b < n; ++b) {
+    const int tri = static_cast<int>(rng.Uniform() * mesh.num_triangles());
+    beads.push_back(mesh.PointAt(tri, Eigen::Vector3d::Constant(1.0 / 3)) +
+                    options.bead_radius_m * mesh.TriangleNormal(tri));
+  }
+  return beads;
+}
+
 TEST(MeshFittingTest, ClosestSurfacePoint) {
   TriangleMesh m;
   m.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
@@ -83,13 +95,7 @@ TEST(MeshFittingTest, SimilarityAndDeformationReachTheBeads) {
   TriangleMesh truth = generic;
   for (Eigen::Vector3d& v : truth.vertices) v = speaker(v);
   const MeshFitOptions options;
-  std::vector<Eigen::Vector3d> beads;
-  Rng rng(3);
-  for (int b = 0; b < 60; ++b) {
-    const int tri = static_cast<int>(rng.Uniform() * truth.num_triangles());
-    const Eigen::Vector3d bary(1.0 / 3, 1.0 / 3, 1.0 / 3);
-    beads.push_back(truth.PointAt(tri, bary) + options.bead_radius_m * truth.TriangleNormal(tri));
-  }
+  std::vector<Eigen::Vector3d> beads = BeadsOn(truth, 60, 3, options);
   beads.push_back(Eigen::Vector3d::Constant(NAN));  // a bead not seen
   const MeshFit fit = FitMeshToBeads(generic, beads, options);
   EXPECT_NEAR(fit.scale, s, 0.04 * s);  // the bump takes a little of the scale
@@ -153,13 +159,7 @@ TEST(MeshFittingTest, ABeadBeyondTheBorderIsNotAttached) {
   TriangleMesh truth = generic;
   for (Eigen::Vector3d& v : truth.vertices) v = speaker(v);
   const MeshFitOptions options;
-  std::vector<Eigen::Vector3d> beads;
-  Rng rng(5);
-  for (int b = 0; b < 40; ++b) {
-    const int tri = static_cast<int>(rng.Uniform() * truth.num_triangles());
-    beads.push_back(truth.PointAt(tri, Eigen::Vector3d::Constant(1.0 / 3)) +
-                    options.bead_radius_m * truth.TriangleNormal(tri));
-  }
+  std::vector<Eigen::Vector3d> beads = BeadsOn(truth, 40, 5, options);
   // 3 mm below the middle of the lower border (vertex 6 of row 0).
   const Eigen::Vector3d border = truth.vertices[6];
   beads.push_back(border + Eigen::Vector3d(0, -0.003, 0));
