@@ -19,6 +19,8 @@
 // (the calibration's gauge), over every bead of every fitted frame.
 // Speed: the tracking alone (association + Ceres) over preloaded detections,
 // one thread, with all cameras and with the first three.
+// Beside it: the same tracking on perfect detections (the estimator's own
+// floor), and the reference aligned with every bead weighing alike.
 //   bench_model_tracking_eval --session DIR [--no-bead-weights]
 #include <Eigen/Dense>
 #include <algorithm>
@@ -230,6 +232,58 @@ int main(int argc, char** argv) {
       std::printf("  the truth aligned with every bead alike instead: ours [%% of range] (mean error):%s "
                   "worst %.2f%%\n",
                   line.c_str(), worst_plain);
+    }
+
+    {
+      // The estimator's own floor: the same tracking on perfect detections
+      // (each bead >= 50 % visible by the renderer projected through our
+      // cameras from where the truth puts it in our world). What is left is
+      // how the model's misfit to the true beads moves the head pose and the
+      // parameters when the pose is free, as the fixed true pose of the
+      // reference does not let it.
+      const Rigid3d est_from_gt = gt_from_est.Inverse();
+      std::vector<CameraDetections> perfect(cameras.size());
+      for (size_t c = 0; c < cameras.size(); ++c) {
+        const Trajectory proj =
+            ReadTrajectory(session_dir / "ground_truth" / "projections" / (session.cameras[c].id + ".ftraj"));
+        perfect[c].num_colours = static_cast<int>(session.palette.size());
+        for (int64_t f = 0; f < n; ++f) {
+          perfect[c].frames.push_back(f);
+          std::vector<BeadDetection> found;
+          for (int m = 0; m < model.num_beads(); ++m) {
+            if (!(proj.value(f, 3 * m + 2) >= 0.5)) continue;
+            const std::optional<Eigen::Vector2d> px = cameras[c].Project(est_from_gt * At(true_world, f, m));
+            if (!px) continue;
+            BeadDetection d;
+            d.centre_px = *px;
+            d.colour = colour[static_cast<size_t>(m)];
+            d.confidence = 1.0;
+            found.push_back(d);
+          }
+          perfect[c].detections.push_back(std::move(found));
+        }
+      }
+      const std::vector<ModelFrame> floor = TrackModelOverFrames(model, cameras, colour, perfect, n, starts, options);
+      std::string line;
+      double worst_floor = 0.0;
+      for (int p = 0; p < k; ++p) {
+        double sum = 0, mean = 0;
+        int64_t count = 0;
+        for (int64_t f = 0; f < n; ++f) {
+          if (!floor[f].fitted || !baseline.row(f).allFinite()) continue;
+          const double e = floor[f].params[p] - reference(f, p);
+          sum += e * e, mean += e, ++count;
+        }
+        const double range = reference.col(p).maxCoeff() - reference.col(p).minCoeff();
+        const double e = 100.0 * std::sqrt(sum / count) / range;
+        worst_floor = std::max(worst_floor, e);
+        char part[96];
+        std::snprintf(part, sizeof(part), " %s %.2f (%+.2f);", model.pca.names[p].c_str(), e,
+                      100.0 * mean / count / range);
+        line += part;
+      }
+      std::printf("  the same tracking on perfect detections: [%% of range] (mean error):%s worst %.2f%%\n",
+                  line.c_str(), worst_floor);
     }
 
     // Against the generator's parameters: one affine map from the model's
