@@ -9,10 +9,10 @@
 // here as `facework pca` does: head pose from the rigid beads, the default
 // guided-PCA recipe on the filled head-frame beads.
 //
-// Reference parameters: the model's own least-squares parameters of the TRUE
+// Reference parameters: the model's least-squares parameters of the TRUE
 // beads (true head-frame beads mapped into our head frame by one similarity
-// fitted between the shapes' means, beads weighted as the model weighs
-// them): what perfect tracking would return.
+// fitted between the shapes' means), every bead weighing alike whatever the
+// model's bead weights.
 // Parameter RMSE is given in % of the reference's range over the session.
 // Bead error: model beads in the world (world_from_head * model(a)) against
 // the true world beads, after one rigid fit of our world onto the truth's
@@ -20,7 +20,7 @@
 // Speed: the tracking alone (association + Ceres) over preloaded detections,
 // one thread, with all cameras and with the first three.
 // Beside it: the same tracking on perfect detections (the estimator's own
-// floor), and the reference aligned with every bead weighing alike.
+// floor), and a reference under the model's bead weights.
 //   bench_model_tracking_eval --session DIR [--no-bead-weights]
 #include <Eigen/Dense>
 #include <algorithm>
@@ -136,9 +136,9 @@ int main(int argc, char** argv) {
     }
     const Rigid3d gt_from_est = *FitRigid(a, b);
     // True head-frame beads into our head frame: one similarity between the
-    // mean shapes, each bead weighted as the model weighs it (a bead it
-    // trusts little, being measured badly, should not tilt the alignment:
-    // at the chin 0.01 degree is 0.02 mm, a few % of jaw advance's range).
+    // mean shapes, the beads weighted as given (at the chin 0.01 degree of
+    // tilt is 0.02 mm, a few % of jaw advance's range, so two badly measured
+    // beads can move it).
     std::vector<Eigen::Vector3d> true_mean(model.num_beads(), Eigen::Vector3d::Zero()), our_mean;
     std::vector<double> bead_weight;
     for (int m = 0; m < model.num_beads(); ++m) {
@@ -146,7 +146,7 @@ int main(int argc, char** argv) {
       our_mean.push_back(model.pca.mean.segment<3>(3 * m));
       bead_weight.push_back(model.BeadWeight(m));
     }
-    const auto reference_in_gauge = [&](const std::vector<double>& weights) {
+    const auto reference_in_gauge = [&](const std::vector<double>& weights, const ArticulatoryModel& fitting) {
       double s;
       Eigen::Matrix3d r;
       Eigen::Vector3d t;
@@ -157,9 +157,14 @@ int main(int argc, char** argv) {
           true_in_ours.SetMeasured(f, m, s * r * At(true_head, f, m) + t, 0, 0);
         }
       }
-      return FitParametersToBeads(model, true_in_ours);
+      return FitParametersToBeads(fitting, true_in_ours);
     };
-    const Eigen::MatrixXd reference = reference_in_gauge(bead_weight);
+    // The acceptance reference weighs every bead alike, in the alignment and
+    // in the least squares, whatever the model's weights: one definition of
+    // the true parameters for every version of the model.
+    ArticulatoryModel unweighted = model;
+    unweighted.bead_weight.resize(0);
+    const Eigen::MatrixXd reference = reference_in_gauge(std::vector<double>(model.num_beads(), 1.0), unweighted);
 
     std::printf("model-based tracking on %s: %lld frames, %zu cameras, %d beads, %d parameters, from frame %lld\n",
                 session_dir.c_str(), static_cast<long long>(n), cameras.size(), model.num_beads(), k,
@@ -207,11 +212,15 @@ int main(int argc, char** argv) {
     // A constant offset is where the model's zero lies against the truth's
     // (the per-bead biases of the mean shape it was learnt from), the rest
     // how the error moves.
-    std::printf("  ours (2-D), its mean error / RMSE about it [%% of range]:%s\n", offsets.c_str());
+    std::printf("  ours (2-D), its mean error / RMSE about it [%% of range] (3-D: the baseline's mean error):%s\n",
+                offsets.c_str());
     {
-      // The same with every bead weighing alike in the alignment (before):
-      // the mean errors are mostly where the alignment puts the truth.
-      const Eigen::MatrixXd plain = reference_in_gauge(std::vector<double>(model.num_beads(), 1.0));
+      // The same against the model's own definition of the true parameters:
+      // the alignment and the least squares under its bead weights. The
+      // true beads are not exactly in the model's span, so their parameters
+      // depend on how the beads are weighed; the mean errors, on where the
+      // alignment puts the truth.
+      const Eigen::MatrixXd plain = reference_in_gauge(bead_weight, model);
       std::string line;
       double worst_plain = 0.0;
       for (int p = 0; p < k; ++p) {
@@ -229,7 +238,7 @@ int main(int argc, char** argv) {
                       100.0 * mean / count / range);
         line += part;
       }
-      std::printf("  the truth aligned with every bead alike instead: ours [%% of range] (mean error):%s "
+      std::printf("  against a reference under the model's bead weights: ours [%% of range] (mean error):%s "
                   "worst %.2f%%\n",
                   line.c_str(), worst_plain);
     }

@@ -166,15 +166,19 @@ void RunPca(const CommonOptions& options, const PcaFlags& flags) {
   for (int k = 0; k < model.num_parameters(); ++k) {
     summary += StrCat(k ? ", " : "", model.pca.names[k], " ", Fixed(100 * model.pca.variance_explained[k], 1), " %");
   }
-  // The beads the model trusts least (ArticulatoryModel::bead_weight): a
-  // user may want to look at how they were measured.
+  // The beads the model trusts least (ArticulatoryModel::bead_weight: a
+  // quarter or less is a residual twice the typical bead's): a user may want
+  // to look at how they were measured.
+  constexpr double kLowWeight = 0.25;
   std::vector<int> order(static_cast<size_t>(model.num_beads()));
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return model.BeadWeight(a) < model.BeadWeight(b); });
   std::string least;
-  for (size_t i = 0; i < std::min<size_t>(3, order.size()) && model.BeadWeight(order[i]) < 0.25; ++i) {
+  for (size_t i = 0; i < std::min<size_t>(3, order.size()) && model.BeadWeight(order[i]) <= kLowWeight; ++i) {
     const int m = order[i];
-    least += StrCat(i ? ", " : "", model.bead_ids[static_cast<size_t>(m)], " ", Fixed(model.BeadWeight(m), 2));
+    char weight[32];
+    std::snprintf(weight, sizeof(weight), "%.2g", model.BeadWeight(m));
+    least += StrCat(i ? ", " : "", model.bead_ids[static_cast<size_t>(m)], " ", weight);
   }
   Say(options, StrCat("pca: ", model.num_parameters(), " parameters from ", model.training_frames, " frames (",
                       summary, ")", model.mesh ? ", with the fitted mesh" : "",

@@ -30,15 +30,20 @@ Eigen::MatrixXd WeightedParameters(const GuidedPcaModel& pca, const Eigen::Vecto
   for (Eigen::Index b = 0; b < m; ++b) w3.segment<3>(3 * b).setConstant(weight[b]);
   const Eigen::MatrixXd lw = pca.loadings * w3.asDiagonal();  // K x 3M
   const Eigen::LDLT<Eigen::MatrixXd> normal(lw * pca.loadings.transpose());
+  if (normal.info() != Eigen::Success) {
+    throw Error("guided PCA: the loadings are linearly dependent");
+  }
   const Eigen::MatrixXd centred = data.rowwise() - pca.mean.transpose();
   return normal.solve(lw * centred.transpose()).transpose();
 }
 
 // The weights of ArticulatoryModel::bead_weight from the residuals of the
-// unweighted fit of each training frame.
+// unweighted fit of each training frame; the median is the upper one for an
+// even number of beads.
 Eigen::VectorXd BeadWeights(const GuidedPcaModel& pca, const Eigen::MatrixXd& data) {
   const Eigen::Index m = data.cols() / 3;
-  const Eigen::MatrixXd a = WeightedParameters(pca, Eigen::VectorXd::Ones(m), data);
+  if (m == 0) return Eigen::VectorXd();
+  const Eigen::MatrixXd a = GuidedPcaParameters(pca, data);
   const Eigen::MatrixXd residual = (data.rowwise() - pca.mean.transpose()) - a * pca.loadings;
   Eigen::VectorXd rms(m);
   for (Eigen::Index b = 0; b < m; ++b) {

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <set>
 
@@ -108,6 +109,56 @@ void SolveQuietly(ceres::LinearSolverType linear_solver, ceres::Problem* problem
 
 Eigen::Vector3d AttachedPoint(const TriangleMesh& mesh, const BeadAttachment& a, double radius) {
   return mesh.PointAt(a.triangle, a.barycentric) + radius * mesh.TriangleNormal(a.triangle);
+}
+
+// The mesh's outer border: of the edges used by one triangle only (counted
+// without their direction, so that a mesh wound inconsistently, as
+// CANDIDE-3 is, has no false border), the connected run with the longest
+// length. Inner borders (the mouth opening) are left out: a lip bead at the
+// opening belongs on its edge.
+struct OuterBorder {
+  std::set<std::pair<int, int>> edges;  // (lower index, higher index)
+  std::set<int> vertices;
+};
+
+OuterBorder FindOuterBorder(const TriangleMesh& mesh) {
+  std::map<std::pair<int, int>, int> uses;
+  for (const auto& t : mesh.triangles) {
+    for (int i = 0; i < 3; ++i) uses[{std::min(t[i], t[(i + 1) % 3]), std::max(t[i], t[(i + 1) % 3])}]++;
+  }
+  std::map<int, std::vector<std::pair<int, int>>> at_vertex;  // border edges at each vertex
+  for (const auto& [edge, count] : uses) {
+    if (count != 1) continue;
+    at_vertex[edge.first].push_back(edge);
+    at_vertex[edge.second].push_back(edge);
+  }
+  OuterBorder best;
+  double best_length = -1.0;
+  std::set<std::pair<int, int>> seen;
+  for (const auto& [start_vertex, start_edges] : at_vertex) {
+    for (const auto& start : start_edges) {
+      if (seen.count(start)) continue;
+      OuterBorder run;
+      double length = 0.0;
+      std::vector<std::pair<int, int>> stack = {start};
+      seen.insert(start);
+      while (!stack.empty()) {
+        const std::pair<int, int> e = stack.back();
+        stack.pop_back();
+        run.edges.insert(e);
+        run.vertices.insert(e.first);
+        run.vertices.insert(e.second);
+        length += (mesh.vertices[static_cast<size_t>(e.first)] - mesh.vertices[static_cast<size_t>(e.second)]).norm();
+        for (const int v : {e.first, e.second}) {
+          for (const auto& next : at_vertex[v]) {
+            if (seen.insert(next).second) stack.push_back(next);
+          }
+        }
+      }
+      if (length > best_length) best_length = length, best = std::move(run);
+    }
+  }
+  return best;
 }
 
 }  // namespace
@@ -234,17 +285,11 @@ MeshFit FitMeshToBeads(const TriangleMesh& generic, const std::vector<Eigen::Vec
   for (Eigen::Vector3d& v : fit.mesh.vertices) v = fit.scale * fit.rotation * v + fit.translation;
 
   // 2. Attachments, and the similarity-only residuals (the baseline). A
-  // bead whose nearest surface point is on the mesh's border lies beyond
-  // it: attached there it would drag the border out into a fold.
-  std::set<std::pair<int, int>> border_edges;
-  std::set<int> border_vertices;
-  for (const std::vector<int>& loop : fit.mesh.BoundaryLoops()) {
-    for (size_t i = 0; i < loop.size(); ++i) {
-      const int a = loop[i], b = loop[(i + 1) % loop.size()];
-      border_edges.insert({std::min(a, b), std::max(a, b)});
-      border_vertices.insert(a);
-    }
-  }
+  // bead whose nearest surface point is on the mesh's outer border lies
+  // beyond it: attached there it would drag the border out into a fold.
+  const OuterBorder border = FindOuterBorder(fit.mesh);
+  const std::set<std::pair<int, int>>& border_edges = border.edges;
+  const std::set<int>& border_vertices = border.vertices;
   const auto on_border = [&](const TriangleMesh& mesh, const SurfacePoint& p) {
     const auto& t = mesh.triangles[static_cast<size_t>(p.triangle)];
     for (int i = 0; i < 3; ++i) {
@@ -279,7 +324,8 @@ MeshFit FitMeshToBeads(const TriangleMesh& generic, const std::vector<Eigen::Vec
   }
   if (attached < 4) {
     throw Error(StrCat("mesh fitting: ", attached, " beads within ", options.max_attachment_m * 1000,
-                       " mm of the aligned mesh; expected at least 4 (is the mesh in the beads' axes: y up, z out?)"));
+                       " mm of the aligned mesh and inside its border; expected at least 4 (is the mesh in the "
+                       "beads' axes: y up, z out?)"));
   }
 
   // 3. The regularised deformation, re-attaching between rounds.

@@ -29,8 +29,8 @@ struct MeshFitOptions {
   // Bead centres sit this far out of the skin along the surface normal [m].
   double bead_radius_m = 0.0015;
   // Beads farther than this from the similarity-aligned surface are not
-  // attached, nor those whose nearest point of it is on the mesh's border
-  // (e.g. throat beads below a face-only mesh) [m].
+  // attached, nor those whose nearest point of it is on the mesh's outer
+  // border (e.g. throat beads below a face-only mesh) [m].
   double max_attachment_m = 0.008;
   // Robust loss scale of the bead residuals [m].
   double huber_m = 0.003;
@@ -80,7 +80,9 @@ struct MeshFit {
 //      widths, the front-most points in z), refined by closest-point
 //      iterations: scale, rotation, translation under a Huber loss, the
 //      beads matched to the surface one radius out along its normal;
-//   2. beads within max_attachment_m are attached to their nearest triangle;
+//   2. beads within max_attachment_m are attached to their nearest triangle,
+//      unless that nearest point is on the mesh's outer border (the bead is
+//      beyond the mesh);
 //   3. the regularised deformation above (Huber on the beads), then the
 //      beads re-attached to the deformed surface, attachment_rounds times.
 // `beads` may hold NaN for beads not seen. Errors: a mesh that fails

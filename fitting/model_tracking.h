@@ -65,7 +65,9 @@ struct ModelFrame {
 // Marquardt, dense normal equations: the unknowns are 6 + K), minimising
 //   sum_obs huber(w_bead |Project(camera, world_from_head * model(a)) - detection|^2)
 //   + |temporal prior|^2,
-// w_bead the model's bead weight (ArticulatoryModel::bead_weight),
+// w_bead the model's bead weight (ArticulatoryModel::bead_weight): a noise
+// variance per bead, so a bead of weight w has its Huber threshold at
+// huber_px / sqrt(w) in pixels,
 // the detections associated to model beads by proximity to the predicted
 // projections (constant velocity on the parameters and translation) and by
 // colour. Beads that are hidden or unmatched simply contribute nothing, so a

@@ -15,9 +15,9 @@ namespace facework {
 // analysis-by-synthesis tracking:
 //   y = mean_b + L_b^T a                (the bead in the head frame, model)
 //   x = Exp(delta) * (R0 * y) + t       (world; R0 the frame's base rotation)
-//   r = w (Project(camera, x) - observed)
-// w is the bead's weight's square root (ArticulatoryModel::bead_weight), so
-// that the squared residual carries the weight.
+//   r = s (Project(camera, x) - observed)
+// s is the square root of the bead's weight (ArticulatoryModel::bead_weight),
+// so that the squared residual carries the weight.
 // Parameter blocks: pose = (delta [rad, angle-axis], t [m]) and the K
 // articulatory parameters a. Jacobians are exact: Jets of dimension 9 over
 // (delta, t, R0 y) give d r / d pose and d r / d(R0 y), which the chain rule

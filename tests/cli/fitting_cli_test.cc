@@ -117,6 +117,17 @@ TEST_F(FittingCli, RunGivesArticulationAndMeshes) {
   EXPECT_EQ(model.pca.names, (std::vector<std::string>{"jaw_open", "lip_rounding", "jaw_advance", "smile", "upper_lip",
                                                         "lower_lip", "throat"}));
   EXPECT_TRUE(model.mesh.has_value());
+  // Every bead has a weight, the typical ones 1; `pca` names the least (on
+  // this speaker an inner-lip bead, partly hidden in every camera).
+  ASSERT_EQ(model.bead_weight.size(), model.num_beads());
+  EXPECT_EQ(model.bead_weight.maxCoeff(), 1.0);
+  Eigen::Index least = 0;
+  EXPECT_LE(model.bead_weight.minCoeff(&least), 0.25);
+  const RunResult relearn = RunFacework("pca --session " + dir_->string());
+  ASSERT_EQ(relearn.status, 0) << relearn.out;
+  EXPECT_NE(relearn.out.find("beads weighing least " + model.bead_ids[static_cast<size_t>(least)]),
+            std::string::npos)
+      << relearn.out;
   const Trajectory params = ReadTrajectory(derived / "articulation" / "session.ftraj");
   EXPECT_EQ(params.channel_names(), model.pca.names);
   EXPECT_GT(params.CountValid(), params.num_frames() * params.num_channels() * 9 / 10);

@@ -39,8 +39,24 @@ TEST(PointAlignment, WeightedSimilarityRecoversTheTransform) {
   EXPECT_NEAR(s, 1.07, 1e-12);
   EXPECT_LT((r - kRotation).norm(), 1e-12);
   EXPECT_LT((t - kTranslation).norm(), 1e-12);
-  FitWeightedSimilarity(p.src, p.dst, w, &s, &r, &t, false);  // rigid: the scale is not fitted
+  const Pairs rigid = Similar(1.0, kRotation, kTranslation, 20);
+  FitWeightedSimilarity(rigid.src, rigid.dst, w, &s, &r, &t, false);  // rigid: the scale is not fitted
   EXPECT_EQ(s, 1.0);
+  EXPECT_LT((r - kRotation).norm(), 1e-12);
+  EXPECT_LT((t - kTranslation).norm(), 1e-12);
+}
+
+// A mirror image is not a rotation: the fit stays a proper rotation.
+TEST(PointAlignment, AMirrorGivesAProperRotation) {
+  Pairs p = Similar(1.0, Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(), 15);
+  for (Eigen::Vector3d& x : p.dst) x.x() = -x.x();
+  double s;
+  Eigen::Matrix3d r;
+  Eigen::Vector3d t;
+  FitWeightedSimilarity(p.src, p.dst, std::vector<double>(15, 1.0), &s, &r, &t);
+  EXPECT_NEAR(r.determinant(), 1.0, 1e-12);
+  EXPECT_LT((r * r.transpose() - Eigen::Matrix3d::Identity()).norm(), 1e-12);
+  EXPECT_GT(s, 0.0);
 }
 
 TEST(PointAlignment, UnitWeightsGiveTheUnweightedFit) {
@@ -74,13 +90,18 @@ TEST(PointAlignment, AZeroWeightIgnoresAnOutlier) {
 }
 
 TEST(PointAlignment, DegenerateInputGivesTheIdentity) {
+  // Collinear points (onto a rotated, scaled copy) leave the rotation about
+  // the line free.
   const std::vector<Eigen::Vector3d> line = {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}};
+  std::vector<Eigen::Vector3d> turned;
+  for (const Eigen::Vector3d& x : line) turned.push_back(2.0 * kRotation * x + kTranslation);
   double s;
   Eigen::Matrix3d r;
   Eigen::Vector3d t;
-  FitWeightedSimilarity(line, line, {1, 1, 1}, &s, &r, &t);
+  FitWeightedSimilarity(line, turned, {1, 1, 1}, &s, &r, &t);
   EXPECT_EQ(s, 1.0);
   EXPECT_TRUE(r.isIdentity());
+  EXPECT_TRUE(t.isZero());
   const Pairs p = Similar(1.0, kRotation, kTranslation, 5);
   FitWeightedSimilarity(p.src, p.dst, std::vector<double>(5, 0.0), &s, &r, &t);  // no weight at all
   EXPECT_TRUE(r.isIdentity());

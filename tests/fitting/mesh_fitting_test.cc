@@ -149,25 +149,40 @@ TEST(MeshFittingTest, SimilarityAndDeformationReachTheBeads) {
   EXPECT_TRUE(std::isnan(back.residual_m.back()));
 }
 
-// A bead beyond the mesh's border (a throat bead below a face-only mesh)
-// within max_attachment_m of it is not attached: at the border it would drag
-// the edge out into a fold.
-TEST(MeshFittingTest, ABeadBeyondTheBorderIsNotAttached) {
-  const TriangleMesh generic = Patch(12);
-  const double s = 0.1;
-  const auto speaker = [&](const Eigen::Vector3d& v) { return Eigen::Vector3d(s * v); };
+// Beads beyond the mesh's outer border (throat beads below a face-only mesh)
+// within max_attachment_m of it are not attached, whether their nearest point
+// is a border vertex or the middle of a border edge: attached there they
+// would drag the edge out into a fold. A bead just inside the border, and one
+// over a hole in the mesh (the mouth opening: an inner border), are attached.
+TEST(MeshFittingTest, BeadsBeyondTheOuterBorderAreNotAttached) {
+  TriangleMesh generic = Patch(12);
+  // A hole: the two triangles of cell (row 6, column 6).
+  generic.triangles.erase(generic.triangles.begin() + 2 * (6 * 12 + 6), generic.triangles.begin() + 2 * (6 * 12 + 7));
   TriangleMesh truth = generic;
-  for (Eigen::Vector3d& v : truth.vertices) v = speaker(v);
+  for (Eigen::Vector3d& v : truth.vertices) v *= 0.1;
   const MeshFitOptions options;
   std::vector<Eigen::Vector3d> beads = BeadsOn(truth, 40, 5, options);
-  // 3 mm below the middle of the lower border (vertex 6 of row 0).
-  const Eigen::Vector3d border = truth.vertices[6];
-  beads.push_back(border + Eigen::Vector3d(0, -0.003, 0));
+  const size_t beyond = beads.size();
+  // 3 mm below the lower border: under vertex 6 of row 0, and under the
+  // middle of the edge from vertex 3 to 4.
+  beads.push_back(truth.vertices[6] + Eigen::Vector3d(0, -0.003, 0));
+  beads.push_back(0.5 * (truth.vertices[3] + truth.vertices[4]) + Eigen::Vector3d(0, -0.003, 0));
+  // 3 mm inside the border (triangle 16 is cell (0, 8)'s first).
+  beads.push_back(truth.PointAt(16, Eigen::Vector3d(0.4, 0.4, 0.2)) + options.bead_radius_m * truth.TriangleNormal(16));
+  // 1 mm into the hole from the middle of its lower edge, as a bead at the lips' edge.
+  const int h = 6 * 13 + 6;  // the hole's lower-left corner
+  beads.push_back(0.5 * (truth.vertices[h] + truth.vertices[h + 1]) + Eigen::Vector3d(0, 0.001, 0) +
+                  options.bead_radius_m * Eigen::Vector3d::UnitZ());
   const MeshFit fit = FitMeshToBeads(generic, beads, options);
-  EXPECT_EQ(fit.attachments.back().triangle, -1);
-  EXPECT_TRUE(std::isnan(fit.residual_m.back()));
-  for (size_t b = 0; b + 1 < beads.size(); ++b) EXPECT_GE(fit.attachments[b].triangle, 0) << b;
-  EXPECT_LT(fit.max_laplacian_m, 0.0005);
+  EXPECT_EQ(fit.attachments[beyond].triangle, -1);
+  EXPECT_EQ(fit.attachments[beyond + 1].triangle, -1);
+  EXPECT_TRUE(std::isnan(fit.residual_m[beyond]));
+  for (size_t b = 0; b < beads.size(); ++b) {
+    if (b != beyond && b != beyond + 1) {
+      EXPECT_GE(fit.attachments[b].triangle, 0) << "bead " << b;
+    }
+  }
+  EXPECT_LT(fit.max_laplacian_m, 0.001);
 }
 
 TEST(MeshFittingTest, BadInput) {
