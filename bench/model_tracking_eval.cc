@@ -57,6 +57,33 @@ double Correlation(const Eigen::VectorXd& x, const Eigen::VectorXd& y) {
   return a.dot(b) / std::sqrt(a.squaredNorm() * b.squaredNorm());
 }
 
+// One line of per-parameter RMSE (and mean error) of tracked parameters
+// against a reference, in % of the reference's range, over the frames both
+// the tracking and the baseline fitted; *worst receives the largest RMSE.
+std::string ErrorLine(const std::vector<ModelFrame>& tracked, const Eigen::MatrixXd& reference,
+                      const Eigen::MatrixXd& baseline, const std::vector<std::string>& names, double* worst) {
+  std::string line;
+  *worst = 0.0;
+  for (Eigen::Index p = 0; p < reference.cols(); ++p) {
+    double sum = 0, mean = 0;
+    int64_t count = 0;
+    for (Eigen::Index f = 0; f < reference.rows(); ++f) {
+      if (!tracked[static_cast<size_t>(f)].fitted || !baseline.row(f).allFinite()) continue;
+      const double e = tracked[static_cast<size_t>(f)].params[p] - reference(f, p);
+      sum += e * e, mean += e, ++count;
+    }
+    if (count == 0) continue;
+    const double range = reference.col(p).maxCoeff() - reference.col(p).minCoeff();
+    const double rmse = 100.0 * std::sqrt(sum / count) / range;
+    *worst = std::max(*worst, rmse);
+    char part[96];
+    std::snprintf(part, sizeof(part), " %s %.2f (%+.2f);", names[static_cast<size_t>(p)].c_str(), rmse,
+                  100.0 * mean / count / range);
+    line += part;
+  }
+  return line;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -221,23 +248,8 @@ int main(int argc, char** argv) {
       // depend on how the beads are weighed; the mean errors, on where the
       // alignment puts the truth.
       const Eigen::MatrixXd plain = reference_in_gauge(bead_weight, model);
-      std::string line;
       double worst_plain = 0.0;
-      for (int p = 0; p < k; ++p) {
-        double sum = 0, mean = 0;
-        int64_t count = 0;
-        for (int64_t f = 0; f < n; ++f) {
-          if (!tracked[f].fitted || !baseline.row(f).allFinite()) continue;
-          sum += std::pow(tracked[f].params[p] - plain(f, p), 2), mean += tracked[f].params[p] - plain(f, p), ++count;
-        }
-        const double range = plain.col(p).maxCoeff() - plain.col(p).minCoeff();
-        const double e = 100.0 * std::sqrt(sum / count) / range;
-        worst_plain = std::max(worst_plain, e);
-        char part[96];
-        std::snprintf(part, sizeof(part), " %s %.2f (%+.2f);", model.pca.names[p].c_str(), e,
-                      100.0 * mean / count / range);
-        line += part;
-      }
+      const std::string line = ErrorLine(tracked, plain, baseline, model.pca.names, &worst_plain);
       std::printf("  against a reference under the model's bead weights: ours [%% of range] (mean error):%s "
                   "worst %.2f%%\n",
                   line.c_str(), worst_plain);
@@ -273,24 +285,8 @@ int main(int argc, char** argv) {
         }
       }
       const std::vector<ModelFrame> floor = TrackModelOverFrames(model, cameras, colour, perfect, n, starts, options);
-      std::string line;
       double worst_floor = 0.0;
-      for (int p = 0; p < k; ++p) {
-        double sum = 0, mean = 0;
-        int64_t count = 0;
-        for (int64_t f = 0; f < n; ++f) {
-          if (!floor[f].fitted || !baseline.row(f).allFinite()) continue;
-          const double e = floor[f].params[p] - reference(f, p);
-          sum += e * e, mean += e, ++count;
-        }
-        const double range = reference.col(p).maxCoeff() - reference.col(p).minCoeff();
-        const double e = 100.0 * std::sqrt(sum / count) / range;
-        worst_floor = std::max(worst_floor, e);
-        char part[96];
-        std::snprintf(part, sizeof(part), " %s %.2f (%+.2f);", model.pca.names[p].c_str(), e,
-                      100.0 * mean / count / range);
-        line += part;
-      }
+      const std::string line = ErrorLine(floor, reference, baseline, model.pca.names, &worst_floor);
       std::printf("  the same tracking on perfect detections: [%% of range] (mean error):%s worst %.2f%%\n",
                   line.c_str(), worst_floor);
     }
