@@ -7,6 +7,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "tests/temp_path.h"
 
 namespace fs = std::filesystem;
 
@@ -24,7 +25,7 @@ BeadDetection Make(double u, double v, int colour) {
 }
 
 TEST(DetectionIoTest, RoundTripsFramesInOrder) {
-  const fs::path path = fs::path(testing::TempDir()) / "detection_io_roundtrip.fdet";
+  const fs::path path = TempPath("detection_io_roundtrip.fdet");
   fs::remove(path);
   DetectionWriter w(path, 4);
   w.Add(0, {Make(1.25, 2.5, 0), Make(100.125, 7, 3)});
@@ -46,7 +47,7 @@ TEST(DetectionIoTest, RoundTripsFramesInOrder) {
 }
 
 TEST(DetectionIoTest, CorrectsTheCentresInPlaceOnClose) {
-  const fs::path path = fs::path(testing::TempDir()) / "detection_io_corrected.fdet";
+  const fs::path path = TempPath("detection_io_corrected.fdet");
   fs::remove(path);
   DetectionWriter w(path, 4);
   w.Add(0, {Make(1.25, 2.5, 0), Make(100.125, 7, 3)});
@@ -69,14 +70,14 @@ TEST(DetectionIoTest, CorrectsTheCentresInPlaceOnClose) {
 }
 
 TEST(DetectionIoTest, CorruptFilesNameTheByte) {
-  const fs::path path = fs::path(testing::TempDir()) / "good.fdet";
+  const fs::path path = TempPath("good.fdet");
   {
     DetectionWriter w(path, 2);
     w.Add(3, {Make(1, 2, 1), Make(3, 4, 0)});
     w.Close();
   }
   const std::string bytes = ReadFile(path);
-  const fs::path bad = fs::path(testing::TempDir()) / "bad.fdet";
+  const fs::path bad = TempPath("bad.fdet");
   // Both readers give the same errors: the whole file, and the one read a
   // frame at a time (on opening, or on reading the frame).
   const auto expect_error = [&](const std::string& content, const std::string& fragment) {
@@ -123,7 +124,7 @@ TEST(DetectionIoTest, CorruptFilesNameTheByte) {
     }
   }
   try {
-    DetectionFile(fs::path(testing::TempDir()) / "no_such.fdet");
+    DetectionFile(TempPath("detection_io") / "no_such.fdet");
     ADD_FAILURE() << "no error";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("no_such.fdet: cannot read"), std::string::npos) << e.what();
@@ -131,7 +132,7 @@ TEST(DetectionIoTest, CorruptFilesNameTheByte) {
 }
 
 TEST(DetectionIoTest, AFileReadFrameByFrameGivesWhatTheWholeFileGives) {
-  const fs::path path = fs::path(testing::TempDir()) / "detection_io_frames.fdet";
+  const fs::path path = TempPath("detection_io_frames.fdet");
   fs::remove(path);
   DetectionWriter w(path, 4);
   std::vector<int64_t> frames;

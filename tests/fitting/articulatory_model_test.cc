@@ -8,6 +8,7 @@
 
 #include "core/error.h"
 #include "core/random.h"
+#include "tests/temp_path.h"
 
 namespace fs = std::filesystem;
 
@@ -115,7 +116,7 @@ TEST(ArticulatoryModelTest, FileRoundTripWithMesh) {
   mesh.loadings = {Eigen::MatrixXd::Random(4, 3), Eigen::MatrixXd::Random(4, 3)};
   mesh.triangles = {{0, 1, 2}, {0, 2, 3}};
   model.mesh = mesh;
-  const fs::path path = fs::path(testing::TempDir()) / "model_roundtrip.json";
+  const fs::path path = TempPath("model_roundtrip.json");
   WriteArticulatoryModel(model, path);
   const ArticulatoryModel back = ReadArticulatoryModel(path);
   EXPECT_EQ(back.bead_ids, model.bead_ids);
@@ -134,7 +135,7 @@ TEST(ArticulatoryModelTest, FileRoundTripWithMesh) {
 }
 
 TEST(ArticulatoryModelTest, MalformedFilesNameThePlace) {
-  const fs::path path = fs::path(testing::TempDir()) / "model_bad.json";
+  const fs::path path = TempPath("model_bad.json");
   const auto expect_error = [&](const std::string& text, const std::string& fragment) {
     std::ofstream(path) << text;
     try {

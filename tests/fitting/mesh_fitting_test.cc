@@ -8,6 +8,7 @@
 
 #include "core/error.h"
 #include "core/random.h"
+#include "tests/temp_path.h"
 
 namespace fs = std::filesystem;
 
@@ -138,7 +139,7 @@ TEST(MeshFittingTest, SimilarityAndDeformationReachTheBeads) {
   EXPECT_TRUE(moved_fit.mesh.vertices[5].isApprox(motion * fit.mesh.vertices[5]));
   std::vector<std::string> ids;
   for (size_t b = 0; b < beads.size(); ++b) ids.push_back("b" + std::to_string(b));
-  const fs::path path = fs::path(testing::TempDir()) / "mesh_fit_roundtrip.json";
+  const fs::path path = TempPath("mesh_fit_roundtrip.json");
   WriteMeshFit(moved_fit, ids, path);
   std::vector<std::string> back_ids;
   const MeshFit back = ReadMeshFit(path, &back_ids);
