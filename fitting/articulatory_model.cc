@@ -21,22 +21,6 @@ constexpr const char* kFormatTag = "facework-articulatory-model";
 // No bead weighs less (a residual 1000 times the typical one).
 constexpr double kMinBeadWeight = 1e-6;
 
-// Each row of `data` (frames x 3M) fitted by weighted least squares: the
-// parameters minimising sum_m w_m |x_m - mean_m - L_m^T a|^2.
-Eigen::MatrixXd WeightedParameters(const GuidedPcaModel& pca, const Eigen::VectorXd& weight,
-                                   const Eigen::MatrixXd& data) {
-  const Eigen::Index m = weight.size();
-  Eigen::VectorXd w3(3 * m);
-  for (Eigen::Index b = 0; b < m; ++b) w3.segment<3>(3 * b).setConstant(weight[b]);
-  const Eigen::MatrixXd lw = pca.loadings * w3.asDiagonal();  // K x 3M
-  const Eigen::LDLT<Eigen::MatrixXd> normal(lw * pca.loadings.transpose());
-  if (normal.info() != Eigen::Success) {
-    throw Error("guided PCA: the loadings are linearly dependent");
-  }
-  const Eigen::MatrixXd centred = data.rowwise() - pca.mean.transpose();
-  return normal.solve(lw * centred.transpose()).transpose();
-}
-
 // The weights of ArticulatoryModel::bead_weight from the residuals of the
 // unweighted fit of each training frame; the median is the upper one for an
 // even number of beads.
@@ -154,7 +138,9 @@ ArticulatoryModel LearnArticulatoryModel(const MarkerSet& beads, const std::vect
   model.pca = FitGuidedPca(data, recipe, classes);
   model.training_frames = static_cast<int64_t>(frames.size());
   model.bead_weight = BeadWeights(model.pca, data);
-  Eigen::MatrixXd a = WeightedParameters(model.pca, model.bead_weight, data);
+  const Eigen::MatrixXd all = FitParametersToBeads(model, beads);
+  Eigen::MatrixXd a(static_cast<Eigen::Index>(frames.size()), all.cols());
+  for (size_t i = 0; i < frames.size(); ++i) a.row(static_cast<Eigen::Index>(i)) = all.row(frames[i]);
   model.parameter_min = a.colwise().minCoeff().transpose();
   model.parameter_max = a.colwise().maxCoeff().transpose();
   model.Check();

@@ -288,18 +288,14 @@ MeshFit FitMeshToBeads(const TriangleMesh& generic, const std::vector<Eigen::Vec
   // bead whose nearest surface point is on the mesh's outer border lies
   // beyond it: attached there it would drag the border out into a fold.
   const OuterBorder border = FindOuterBorder(fit.mesh);
-  const std::set<std::pair<int, int>>& border_edges = border.edges;
-  const std::set<int>& border_vertices = border.vertices;
   const auto on_border = [&](const TriangleMesh& mesh, const SurfacePoint& p) {
     const auto& t = mesh.triangles[static_cast<size_t>(p.triangle)];
     for (int i = 0; i < 3; ++i) {
-      if (p.barycentric[i] != 0.0) continue;
+      if (p.barycentric[i] == 1.0) return border.vertices.count(t[i]) > 0;  // at a vertex
+    }
+    for (int i = 0; i < 3; ++i) {  // on the edge opposite a zero coordinate
       const int a = t[(i + 1) % 3], b = t[(i + 2) % 3];
-      if (border_edges.count({std::min(a, b), std::max(a, b)})) return true;
-      // At a vertex (two coordinates zero): the one with coordinate 1.
-      for (int j = 0; j < 3; ++j) {
-        if (p.barycentric[j] == 1.0 && border_vertices.count(t[j])) return true;
-      }
+      if (p.barycentric[i] == 0.0 && border.edges.count({std::min(a, b), std::max(a, b)})) return true;
     }
     return false;
   };
